@@ -1,0 +1,218 @@
+//! Methods `as-fl`, `as-fl-brunovsky`, `as-fl-corrected` (letter Prop. 3, eq. 21, and DESIGN.md
+//! section 5) and the exact Gramians of the extended state that validate the coordinate change
+//! (DESIGN.md section 8).
+//!
+//! With `delta = t0 - t_f` and `s = tau - t_f`:
+//! `G^eta(t0, t_f) = integral exp(A_b^T s) H_eta^T W H_eta exp(A_b s) ds` (eq. 9) by Simpson's
+//! rule on the half-step grid; prior `G^eta(-inf, t0) = J_eta(t0)^T P_qe0^-1 J_eta(t0)`;
+//! `G^qe(-inf, t_f) = J_eta(t_f)^-T (Phi^T G^eta(-inf, t0) Phi + G^eta(t0, t_f)) J_eta(t_f)^-1`,
+//! whose leading `n x n` block is returned.
+
+use super::{GramianError, Information, Method, dense_pattern, integrate_information};
+use crate::Real;
+use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
+use crate::model::FlatSystem;
+use crate::trajectory::Trajectory;
+use nalgebra::{Const, SMatrix, SVector};
+use num_dual::{DualVec, jacobian};
+
+/// `d (x, y) / d eta`: how the Brunovsky state moves the sensed position.
+fn position_jacobian<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    eta: &SVector<T, NE>,
+) -> SMatrix<T, 2, NE>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    jacobian(
+        |e| {
+            let qe = model.eta_to_extended(&e);
+            SVector::<_, 2>::new(qe[0], qe[1])
+        },
+        eta,
+    )
+    .1
+}
+
+/// `H_eta^T W H_eta` at half-step sample `j`.
+fn eta_measurement_information<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+    j: usize,
+) -> Result<(SMatrix<T, 2, NE>, SMatrix<T, 2, 2>), GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let q = &traj.state[j];
+    let p = SVector::<T, 2>::new(q[0], q[1]);
+    let w = info
+        .sensor
+        .position_information(&p)
+        .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
+    Ok((position_jacobian(model, &traj.eta[j]), w))
+}
+
+/// `G^eta(t0, t_f)` (letter eq. 9) by Simpson's rule on the half-step grid, the transition being
+/// `exp(A_b (tau - t_f))` in closed form.
+pub fn brunovsky_quadrature<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+) -> Result<SMatrix<T, NE, NE>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let last = traj.last();
+    let tf = traj.horizon.time(last);
+    let h = traj.horizon.step;
+    let mut g = SMatrix::<T, NE, NE>::zeros();
+    for j in 0..=last {
+        let weight = if j == 0 || j == last {
+            h / 6.0
+        } else if j % 2 == 1 {
+            4.0 * h / 6.0
+        } else {
+            2.0 * h / 6.0
+        };
+        let (jp, w) = eta_measurement_information(model, info, traj, j)?;
+        let phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, traj.horizon.time(j) - tf));
+        let l = jp * phi;
+        g += congruence(&l, &w) * T::cst(weight);
+    }
+    Ok(g)
+}
+
+/// The Gramian of `q` by letter eq. (21) in the variant `method` (`as-fl`, `as-fl-brunovsky` or
+/// `as-fl-corrected`; `as` is rejected with `None`).
+pub fn as_fl_gramian<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+    method: Method,
+) -> Option<Result<SMatrix<T, N, N>, GramianError>>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    if method == Method::As {
+        return None;
+    }
+    Some(as_fl_inner(model, info, traj, method))
+}
+
+fn as_fl_inner<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+    method: Method,
+) -> Result<SMatrix<T, N, N>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let last = traj.last();
+    let delta = -traj.horizon.time(last);
+    let quadrature = brunovsky_quadrature(model, info, traj)?;
+    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let prior_eta = congruence(&j0, &info.extended_prior.map(T::cst));
+    let mut phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
+    if method != Method::AsFlBrunovsky {
+        let y = lift::<T, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
+        let z = model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+        phi += match method {
+            Method::AsFlCorrected => -(y * model.decoupling(&traj.extended_state[last]).0 * z),
+            _ => y * z,
+        };
+    }
+    let g_eta = congruence(&phi, &prior_eta) + quadrature;
+    let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
+    let g = congruence(&d, &g_eta).fixed_view::<N, N>(0, 0).into_owned();
+    if g.iter().any(|x| !x.value().is_finite()) {
+        return Err(GramianError::NonFinite { method });
+    }
+    Ok(g)
+}
+
+/// Exact Gramian of the extended state `q_e` by the information ODE of the extended system
+/// (`u_e` known, prior `blkdiag(P0, extra)^-1`). Its leading `n x n` block equals the `as` Gramian
+/// (the extra states do not feed back into `q`'s measurements). Validation only: `f64`.
+pub fn extended_gramian<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> Result<SMatrix<f64, NE, NE>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut failure = None;
+    let g =
+        integrate_information(info.extended_prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), |j| {
+            let ue = traj.extended_input[j].map(DualVec::<f64, Const<NE>>::from_re);
+            let a = jacobian(|qe| model.extended_dynamics(&qe, &ue), &traj.extended_state[j]).1;
+            let mut w = SMatrix::<f64, NE, NE>::zeros();
+            let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
+            match super::sensitivity::state_measurement_information(info, &q, j, traj.horizon.time(j)) {
+                Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
+                Err(e) => {
+                    failure.get_or_insert(e);
+                }
+            }
+            (a, w)
+        });
+    failure.map_or(Ok(g), Err)
+}
+
+/// Exact Gramian of `q_e` integrated in Brunovsky coordinates: transition of
+/// `d eta' = (A_b + B_b dv/d eta |u_e) d eta`, `H_eta = H J_eta`, prior mapped by `J_eta(t0)`, then
+/// mapped back with `J_eta(t_f)^-1`. Equals [`extended_gramian`] up to the integrator's error,
+/// independently of eq. (21)'s approximation. Validation only: `f64`.
+pub fn eta_exact_gramian<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> Result<SMatrix<f64, NE, NE>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let prior = congruence(&j0, &info.extended_prior);
+    let mut failure = None;
+    let g = integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), |j| {
+        let ue = traj.extended_input[j].map(DualVec::<f64, Const<NE>>::from_re);
+        let dv = jacobian(
+            |e| {
+                let qe = model.eta_to_extended(&e);
+                let (em, gamma) = model.decoupling(&qe);
+                em * ue + gamma
+            },
+            &traj.eta[j],
+        )
+        .1;
+        let mut a = SMatrix::<f64, NE, NE>::zeros();
+        for i in 0..NE - K {
+            a[(i, i + K)] = 1.0;
+        }
+        for r in 0..K {
+            for c in 0..NE {
+                a[(NE - K + r, c)] = dv[(r, c)];
+            }
+        }
+        let w = match eta_measurement_information(model, info, traj, j) {
+            Ok((jp, w)) => congruence(&jp, &w),
+            Err(e) => {
+                failure.get_or_insert(e);
+                SMatrix::zeros()
+            }
+        };
+        (a, w)
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let d = model.eta_jacobian_inverse(&traj.extended_state[traj.last()]);
+    Ok(congruence(&d, &g))
+}

@@ -1,0 +1,69 @@
+//! RK4 integration of the information ODE `G' = -A^T G - G A + Q` (letter eq. 3-4 in information
+//! form; `G(t0)` = prior information, `G(t_f) = G_c(-inf, t_f)`).
+
+use crate::Real;
+use nalgebra::SMatrix;
+
+/// `-A^T G - G A + Q`, skipping the structurally zero entries of `A` listed in `pattern`
+/// (`(row, col)` of every entry that may be non-zero).
+fn rate<T: Real, const D: usize>(
+    a: &SMatrix<T, D, D>,
+    pattern: &[(usize, usize)],
+    g: &SMatrix<T, D, D>,
+    q: &SMatrix<T, D, D>,
+) -> SMatrix<T, D, D> {
+    // M = A^T G: row i of M accumulates A[k, i] * row k of G
+    let mut m = SMatrix::<T, D, D>::zeros();
+    for &(k, i) in pattern {
+        let aki = a[(k, i)];
+        for j in 0..D {
+            m[(i, j)] += aki * g[(k, j)];
+        }
+    }
+    let mut out = *q;
+    for i in 0..D {
+        for j in i..D {
+            let v = out[(i, j)] - m[(i, j)] - m[(j, i)];
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
+/// Integrates the information ODE over `steps` RK4 steps of `h` from `prior`.
+///
+/// `coefficients(j)` returns `(A, Q)` at half-step sample `j` (`t = j h / 2`); it is called once
+/// per sample, in increasing order. `pattern` lists the entries of `A` that may be non-zero
+/// (use [`dense_pattern`] when unknown).
+pub fn integrate_information<T: Real, const D: usize>(
+    prior: SMatrix<T, D, D>,
+    steps: usize,
+    h: f64,
+    pattern: &[(usize, usize)],
+    mut coefficients: impl FnMut(usize) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
+) -> SMatrix<T, D, D> {
+    let mut g = prior;
+    let (mut a0, mut q0) = coefficients(0);
+    let half = T::cst(0.5 * h);
+    let full = T::cst(h);
+    let sixth = T::cst(h / 6.0);
+    let two = T::cst(2.0);
+    for i in 0..steps {
+        let (a1, q1) = coefficients(2 * i + 1);
+        let (a2, q2) = coefficients(2 * i + 2);
+        let k1 = rate(&a0, pattern, &g, &q0);
+        let k2 = rate(&a1, pattern, &(g + k1 * half), &q1);
+        let k3 = rate(&a1, pattern, &(g + k2 * half), &q1);
+        let k4 = rate(&a2, pattern, &(g + k3 * full), &q2);
+        g += (k1 + (k2 + k3) * two + k4) * sixth;
+        a0 = a2;
+        q0 = q2;
+    }
+    g
+}
+
+/// Every entry of a `D x D` matrix.
+pub fn dense_pattern(d: usize) -> Vec<(usize, usize)> {
+    (0..d).flat_map(|i| (0..d).map(move |j| (i, j))).collect()
+}

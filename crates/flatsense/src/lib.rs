@@ -1,0 +1,37 @@
+//! # flatsense — active sensing for differentially flat systems
+//!
+//! flatsense plans the motion of a differentially flat robot so that its on-board estimator
+//! learns its state as well as possible. It implements the letter "Active Sensing Control for
+//! Differentially Flat Systems" (*the letter*) and its baseline, Salaris et al., T-RO 2019.
+//!
+//! The flat outputs (for both shipped robots: the planar position) follow a clamped B-spline
+//! whose control points are the decision variables ([`spline`]). A timing law ([`timing`]) turns
+//! the curve into flat jets at the sample times; the flatness maps of a [`model::FlatSystem`] turn
+//! the jets into states and inputs ([`trajectory`]). The information of the path is the
+//! Constructibility Gramian `G_c(-inf, t_f)` (letter eq. 3 and 6), computed either exactly by
+//! integrating the information ODE of the original system (method `as`, [`gramian::sensitivity`])
+//! or through the Brunovsky form of the flat system (letter Prop. 3, eq. 21, method `as-fl`, and
+//! two variants, [`gramian::brunovsky`]). The objective is the mu-norm of the Gramian, a smooth
+//! lower bound of its smallest eigenvalue ([`objective`]).
+//!
+//! Every model map is written once, generic over the scalar type ([`Real`]), so that `f64` and
+//! dual numbers (num-dual) run the same code and every Jacobian and gradient is exact.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod experiment;
+pub mod gramian;
+pub mod linalg;
+pub mod model;
+pub mod objective;
+pub mod problem;
+pub mod real;
+pub mod scenario;
+pub mod sensor;
+pub mod spline;
+pub mod taylor;
+pub mod timing;
+pub mod trajectory;
+
+pub use error::Error;
+pub use real::Real;

@@ -1,0 +1,349 @@
+//! Letter Problem 1 for one scenario: the model, the sensor and priors, the spline and timing
+//! law, the bounds — everything fixed while the control points vary.
+
+use crate::Real;
+use crate::error::Error;
+use crate::gramian::brunovsky::as_fl_gramian;
+use crate::gramian::sensitivity::{as_gramian, dynamics_pattern};
+use crate::gramian::{GramianError, Information, Method};
+use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use crate::objective::spectrum;
+use crate::scenario::{RobotConfig, Scenario, TimingConfig};
+use crate::sensor::RangeSensor;
+use crate::spline::BSpline;
+use crate::timing::{Horizon, TimingLaw};
+use crate::trajectory::{Sampler, Trajectory};
+use nalgebra::{SMatrix, SVector};
+use std::collections::BTreeMap;
+
+/// A path is called feasible when every constraint holds to this tolerance (constraint units).
+pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
+
+/// Which quantity a constraint bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// `lower <= q_c` (component `c`)
+    StateLower(usize),
+    /// `q_c <= upper`
+    StateUpper(usize),
+    /// `lower <= u_c`
+    InputLower(usize),
+    /// `u_c <= upper`
+    InputUpper(usize),
+    /// singularity margin `>= bounds.singularity_margin`
+    Singularity,
+    /// curve length `>= speed T` (constant-speed law only)
+    CurveLength,
+}
+
+/// Letter Problem 1 for robot `M` (see the module doc).
+#[derive(Debug, Clone)]
+pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
+    /// the robot
+    pub model: M,
+    /// sensor and priors
+    pub info: Information<N, NE>,
+    /// the spline basis
+    pub spline: BSpline,
+    /// the timing law
+    pub law: TimingLaw,
+    /// `T`, `dT`, `N`
+    pub horizon: Horizon,
+    /// exponent of the mu-norm
+    pub mu: f64,
+    /// nominal initial state `q0`
+    pub initial_state: SVector<f64, N>,
+    /// `(component, lower, upper)` state bounds
+    pub state_bounds: Vec<(usize, f64, f64)>,
+    /// `(component, lower, upper)` input bounds
+    pub input_bounds: Vec<(usize, f64, f64)>,
+    /// minimum singularity margin (`v_min` or `f_min`)
+    pub singularity_margin: f64,
+    /// names of the state components
+    pub state_names: &'static [&'static str],
+    /// names of the input components
+    pub input_names: &'static [&'static str],
+    /// possibly non-zero entries of `A = df/dq`
+    pub pattern: Vec<(usize, usize)>,
+}
+
+/// A [`Problem`] for the robot chosen at run time.
+// Built once per run: boxing the larger variant would buy nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum AnyProblem {
+    /// letter Case A
+    Unicycle(Problem<Unicycle, 3, 2, 4>),
+    /// letter Case B
+    PlanarQuadrotor(Problem<PlanarQuadrotor, 6, 2, 8>),
+}
+
+/// Runs `$body` with `$p` bound to the concrete [`Problem`].
+#[macro_export]
+macro_rules! with_problem {
+    ($any:expr, |$p:ident| $body:expr) => {
+        match $any {
+            $crate::problem::AnyProblem::Unicycle($p) => $body,
+            $crate::problem::AnyProblem::PlanarQuadrotor($p) => $body,
+        }
+    };
+}
+
+/// One method's Gramian and its spectrum.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodEvaluation {
+    /// `G_c(-inf, t_f)` of `q`, row-major
+    pub gramian: Vec<Vec<f64>>,
+    /// `lambda_min(G)`
+    pub lambda_min: f64,
+    /// `||G||_mu`
+    pub mu_norm: f64,
+}
+
+/// Everything `flatsense evaluate` reports about a path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// per method
+    pub methods: BTreeMap<Method, MethodEvaluation>,
+    /// `max_violation <= FEASIBILITY_TOLERANCE`
+    pub feasible: bool,
+    /// largest constraint violation over the samples (constraint units, >= 0), including the
+    /// mismatch between the plan's initial state and `q0`
+    pub max_violation: f64,
+    /// which constraint is most violated (empty when none is)
+    pub worst_constraint: String,
+    /// length of the path travelled in `[0, T]`, m
+    pub path_length: f64,
+    /// planned `q(t0)`
+    pub initial_state: Vec<f64>,
+    /// planned `q(t_f)`
+    pub final_state: Vec<f64>,
+    /// sampled positions at `t_0..t_N`, m
+    pub positions: Vec<[f64; 2]>,
+}
+
+fn invalid(field: &str, message: String) -> Error {
+    Error::Invalid { field: field.to_string(), message }
+}
+
+fn bounds_of(map: &BTreeMap<String, [f64; 2]>, names: &[&str], table: &str) -> Result<Vec<(usize, f64, f64)>, Error> {
+    map.iter()
+        .map(|(name, [lo, hi])| {
+            let c = names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| invalid(&format!("bounds.{table}.{name}"), "is not a component".into()))?;
+            Ok((c, *lo, *hi))
+        })
+        .collect()
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+    fn build(model: M, scenario: &Scenario) -> Result<Self, Error> {
+        let horizon = Horizon::new(scenario.horizon.duration, scenario.horizon.step);
+        let sensor = RangeSensor::new(scenario.sensor.markers.clone(), scenario.noise_covariance(), horizon.step)?;
+        let info = Information::new(sensor, &scenario.initial_covariance(), &scenario.extended_prior_variances())
+            .ok_or_else(|| invalid("estimation.initial_covariance", "is not positive definite".into()))?;
+        let q0 = &scenario.estimation.initial_state;
+        if q0.len() != N {
+            return Err(invalid("estimation.initial_state", format!("has {} components, expected {N}", q0.len())));
+        }
+        let law = match scenario.timing {
+            TimingConfig::ConstantSpeed { speed } => TimingLaw::ConstantSpeed { speed },
+            TimingConfig::Uniform => TimingLaw::Uniform,
+        };
+        let pattern = dynamics_pattern(&model);
+        Ok(Self {
+            info,
+            spline: BSpline::new(scenario.spline.degree, scenario.spline.control_points)?,
+            law,
+            horizon,
+            mu: scenario.information.mu,
+            initial_state: SVector::from_iterator(q0.iter().copied()),
+            state_bounds: bounds_of(&scenario.bounds.state, scenario.robot.state_names(), "state")?,
+            input_bounds: bounds_of(&scenario.bounds.input, scenario.robot.input_names(), "input")?,
+            singularity_margin: scenario.bounds.singularity_margin,
+            state_names: scenario.robot.state_names(),
+            input_names: scenario.robot.input_names(),
+            pattern,
+            model,
+        })
+    }
+
+    /// A fresh sampler (work memory) for this problem.
+    pub fn sampler(&self) -> Sampler {
+        Sampler::new(self.spline.clone(), self.law, self.horizon, NE / K)
+    }
+
+    /// The Gramian of `q` by `method` along a sampled trajectory.
+    pub fn gramian<T: Real>(
+        &self,
+        method: Method,
+        traj: &Trajectory<T, N, K, NE>,
+    ) -> Result<SMatrix<T, N, N>, GramianError> {
+        match as_fl_gramian(&self.model, &self.info, traj, method) {
+            Some(result) => result,
+            None => as_gramian(&self.model, &self.info, &self.pattern, traj),
+        }
+    }
+
+    /// The constraints `g <= 0` of Problem 1 (in constraint units), at the measurement times
+    /// `t_0..t_N`, in the order of [`Problem::constraint_kinds`].
+    pub fn constraints<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, out: &mut Vec<T>) {
+        out.clear();
+        for j in (0..traj.len()).step_by(2) {
+            let (q, u) = (&traj.state[j], &traj.input[j]);
+            for &(c, lo, hi) in &self.state_bounds {
+                out.push(T::cst(lo) - q[c]);
+                out.push(q[c] - T::cst(hi));
+            }
+            for &(c, lo, hi) in &self.input_bounds {
+                out.push(T::cst(lo) - u[c]);
+                out.push(u[c] - T::cst(hi));
+            }
+            out.push(T::cst(self.singularity_margin) - traj.margin[j]);
+        }
+        if let TimingLaw::ConstantSpeed { speed } = self.law {
+            out.push(T::cst(speed * self.horizon.duration) - traj.jets.curve_length);
+        }
+    }
+
+    /// What each entry of [`Problem::constraints`] bounds, with its measurement index.
+    pub fn constraint_kinds(&self) -> Vec<(ConstraintKind, usize)> {
+        let mut out = Vec::new();
+        for i in 0..=self.horizon.steps {
+            for &(c, _, _) in &self.state_bounds {
+                out.push((ConstraintKind::StateLower(c), i));
+                out.push((ConstraintKind::StateUpper(c), i));
+            }
+            for &(c, _, _) in &self.input_bounds {
+                out.push((ConstraintKind::InputLower(c), i));
+                out.push((ConstraintKind::InputUpper(c), i));
+            }
+            out.push((ConstraintKind::Singularity, i));
+        }
+        if matches!(self.law, TimingLaw::ConstantSpeed { .. }) {
+            out.push((ConstraintKind::CurveLength, self.horizon.steps));
+        }
+        out
+    }
+
+    /// A readable name of constraint `index` (`"bounds.state.x upper at t = 3.20 s"`).
+    pub fn constraint_label(&self, kind: ConstraintKind, sample: usize) -> String {
+        let t = sample as f64 * self.horizon.step;
+        match kind {
+            ConstraintKind::StateLower(c) => format!("bounds.state.{} lower at t = {t:.2} s", self.state_names[c]),
+            ConstraintKind::StateUpper(c) => format!("bounds.state.{} upper at t = {t:.2} s", self.state_names[c]),
+            ConstraintKind::InputLower(c) => format!("bounds.input.{} lower at t = {t:.2} s", self.input_names[c]),
+            ConstraintKind::InputUpper(c) => format!("bounds.input.{} upper at t = {t:.2} s", self.input_names[c]),
+            ConstraintKind::Singularity => format!("bounds.singularity_margin at t = {t:.2} s"),
+            ConstraintKind::CurveLength => "curve length >= speed * T".to_string(),
+        }
+    }
+
+    /// Largest component of `|q(t0) - q0|` (angles wrapped to `(-pi, pi]`).
+    pub fn initial_mismatch<T: Real>(&self, traj: &Trajectory<T, N, K, NE>) -> f64 {
+        let q = traj.state[0].map(|x| x.value());
+        (0..N)
+            .map(|c| {
+                let d = q[c] - self.initial_state[c];
+                if self.model.angle_components().contains(&c) { wrap_angle(d).abs() } else { d.abs() }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Checks the shape of a plan's control points and converts them.
+    pub fn control_points(&self, points: &[Vec<f64>]) -> Result<Vec<SVector<f64, K>>, Error> {
+        if points.len() != self.spline.count() {
+            return Err(invalid(
+                "control_points",
+                format!("has {} points, the scenario's spline needs {}", points.len(), self.spline.count()),
+            ));
+        }
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                if p.len() != K {
+                    return Err(invalid(
+                        &format!("control_points[{i}]"),
+                        format!("has {} coordinates, expected {K}", p.len()),
+                    ));
+                }
+                if let Some(x) = p.iter().find(|x| !x.is_finite()) {
+                    return Err(invalid(&format!("control_points[{i}]"), format!("= {x} is not finite")));
+                }
+                Ok(SVector::from_iterator(p.iter().copied()))
+            })
+            .collect()
+    }
+
+    /// Evaluates every method's Gramian and the constraints along the path with control points
+    /// `points` (letter Problem 1 at a given point).
+    pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
+        let points = self.control_points(points)?;
+        let mut sampler = self.sampler();
+        let mut traj = Trajectory::new();
+        sampler.sample(&self.model, &points, &mut traj)?;
+        let mut methods = BTreeMap::new();
+        for method in Method::ALL {
+            let g = self.gramian(method, &traj)?;
+            let s = spectrum(&g, self.mu)?;
+            let gramian = (0..N).map(|i| (0..N).map(|j| g[(i, j)]).collect()).collect();
+            methods.insert(method, MethodEvaluation { gramian, lambda_min: s.lambda_min, mu_norm: s.mu_norm });
+        }
+        let mut g = Vec::new();
+        self.constraints(&traj, &mut g);
+        let kinds = self.constraint_kinds();
+        let (mut max_violation, mut worst_constraint) = (0.0, String::new());
+        for (value, (kind, sample)) in g.iter().zip(&kinds) {
+            if *value > max_violation {
+                max_violation = *value;
+                worst_constraint = self.constraint_label(*kind, *sample);
+            }
+        }
+        let mismatch = self.initial_mismatch(&traj);
+        if mismatch > max_violation {
+            max_violation = mismatch;
+            worst_constraint = "initial state differs from estimation.initial_state".to_string();
+        }
+        let path_length = match self.law {
+            TimingLaw::ConstantSpeed { speed } => speed * self.horizon.duration,
+            TimingLaw::Uniform => traj.jets.curve_length,
+        };
+        Ok(Evaluation {
+            methods,
+            feasible: max_violation <= FEASIBILITY_TOLERANCE,
+            max_violation,
+            worst_constraint,
+            path_length,
+            initial_state: traj.state[0].iter().copied().collect(),
+            final_state: traj.state[traj.last()].iter().copied().collect(),
+            positions: traj.positions(),
+        })
+    }
+}
+
+/// Wraps an angle difference to `(-pi, pi]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let w = a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
+}
+
+impl AnyProblem {
+    /// Builds Problem 1 from a validated scenario.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self, Error> {
+        Ok(match scenario.robot {
+            RobotConfig::Unicycle => AnyProblem::Unicycle(Problem::build(Unicycle, scenario)?),
+            RobotConfig::PlanarQuadrotor { mass, inertia, gravity } => {
+                AnyProblem::PlanarQuadrotor(Problem::build(PlanarQuadrotor { mass, inertia, gravity }, scenario)?)
+            }
+        })
+    }
+
+    /// Evaluates a path given by all `L` control points (see [`Problem::evaluate`]).
+    pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
+        with_problem!(self, |p| p.evaluate(points))
+    }
+}

@@ -1,0 +1,454 @@
+//! The scenario schema: one serde struct per TOML table, with the defaults of the optional tables.
+
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Names of the methods an experiment may compare (`experiment.methods`): the random baseline,
+/// AS (the letter's reference \[11\]), AS-FL (letter eq. 21) and its two variants
+/// (DESIGN.md sec. 5).
+pub const METHOD_NAMES: [&str; 5] = ["random", "as", "as-fl", "as-fl-brunovsky", "as-fl-corrected"];
+
+/// Prior variance of each extended state absent from `q` when the scenario gives none
+/// (DESIGN.md sec. 5 decision).
+pub const DEFAULT_EXTENDED_PRIOR_VARIANCE: f64 = 0.01;
+
+/// A complete scenario: robot, sensor, prior, constraints, basis, timing, horizon, and the settings
+/// of the objective, the solver, the random baseline and the experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free-text name, e.g. "unicycle" (no unit).
+    pub name: String,
+    /// The robot model and its physical parameters (`[robot]`).
+    pub robot: RobotConfig,
+    /// The range sensor (`[sensor]`).
+    pub sensor: SensorConfig,
+    /// The nominal initial state and its prior (`[estimation]`).
+    pub estimation: EstimationConfig,
+    /// State and input bounds and the singularity margin (`[bounds]`, letter Problem 1).
+    pub bounds: BoundsConfig,
+    /// The B-spline of the flat output (`[spline]`).
+    pub spline: SplineConfig,
+    /// The timing law mapping time to the spline parameter (`[timing]`).
+    pub timing: TimingConfig,
+    /// The planning horizon and the sampling step (`[horizon]`).
+    pub horizon: HorizonConfig,
+    /// The information objective (`[information]`, defaulted).
+    #[serde(default)]
+    pub information: InformationConfig,
+    /// The NLP solver settings (`[solver]`, defaulted).
+    #[serde(default)]
+    pub solver: SolverConfig,
+    /// The random-path generator (`[random]`, defaulted).
+    #[serde(default)]
+    pub random: RandomConfig,
+    /// The Monte-Carlo experiment (`[experiment]`, defaulted).
+    #[serde(default)]
+    pub experiment: ExperimentConfig,
+}
+
+/// The robot model, chosen by `kind` in TOML.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", try_from = "RawRobot")]
+pub enum RobotConfig {
+    /// The unicycle of letter Case A: `q = (x, y, theta)`, `u = (v, omega)` (DESIGN.md sec. 3).
+    Unicycle,
+    /// The planar quadrotor of letter Case B: `q = (x, y, vx, vy, theta, omega)`,
+    /// `u = (thrust, torque)` (DESIGN.md sec. 3).
+    PlanarQuadrotor {
+        /// Mass m (kg), default 0.5 (DESIGN.md sec. 3 decision).
+        mass: f64,
+        /// Moment of inertia J (kg m^2), default 0.01 (DESIGN.md sec. 3 decision).
+        inertia: f64,
+        /// Gravitational acceleration g (m/s^2), default 9.81 (DESIGN.md sec. 3 decision).
+        gravity: f64,
+    },
+}
+
+/// Default quadrotor mass (kg), DESIGN.md sec. 3 decision.
+const DEFAULT_MASS: f64 = 0.5;
+/// Default quadrotor moment of inertia (kg m^2), DESIGN.md sec. 3 decision.
+const DEFAULT_INERTIA: f64 = 0.01;
+/// Default gravitational acceleration (m/s^2), DESIGN.md sec. 3 decision.
+const DEFAULT_GRAVITY: f64 = 9.81;
+
+/// `[robot]` as written, before the parameters are checked against the kind.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    /// The model name.
+    kind: RobotKind,
+    /// Quadrotor mass (kg).
+    mass: Option<f64>,
+    /// Quadrotor moment of inertia (kg m^2).
+    inertia: Option<f64>,
+    /// Quadrotor gravitational acceleration (m/s^2).
+    gravity: Option<f64>,
+}
+
+/// The values of `robot.kind`.
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RobotKind {
+    /// `kind = "unicycle"`.
+    Unicycle,
+    /// `kind = "planar_quadrotor"`.
+    PlanarQuadrotor,
+}
+
+impl TryFrom<RawRobot> for RobotConfig {
+    type Error = String;
+
+    fn try_from(raw: RawRobot) -> Result<Self, String> {
+        match raw.kind {
+            RobotKind::Unicycle => {
+                let given = [("mass", raw.mass), ("inertia", raw.inertia), ("gravity", raw.gravity)];
+                match given.iter().find(|(_, value)| value.is_some()) {
+                    Some((key, _)) => Err(format!("robot.{key} is not a parameter of kind = \"unicycle\"")),
+                    None => Ok(Self::Unicycle),
+                }
+            }
+            RobotKind::PlanarQuadrotor => Ok(Self::PlanarQuadrotor {
+                mass: raw.mass.unwrap_or(DEFAULT_MASS),
+                inertia: raw.inertia.unwrap_or(DEFAULT_INERTIA),
+                gravity: raw.gravity.unwrap_or(DEFAULT_GRAVITY),
+            }),
+        }
+    }
+}
+
+impl RobotConfig {
+    /// The TOML name of the model (`robot.kind`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Unicycle => "unicycle",
+            Self::PlanarQuadrotor { .. } => "planar_quadrotor",
+        }
+    }
+
+    /// Names of the components of the state `q`, in order (keys of `bounds.state`).
+    pub fn state_names(&self) -> &'static [&'static str] {
+        match self {
+            Self::Unicycle => &["x", "y", "theta"],
+            Self::PlanarQuadrotor { .. } => &["x", "y", "vx", "vy", "theta", "omega"],
+        }
+    }
+
+    /// Names of the components of the input `u`, in order (keys of `bounds.input`).
+    pub fn input_names(&self) -> &'static [&'static str] {
+        match self {
+            Self::Unicycle => &["v", "omega"],
+            Self::PlanarQuadrotor { .. } => &["thrust", "torque"],
+        }
+    }
+
+    /// Names of the extended states absent from `q`, which follow `q` in `q_e` (DESIGN.md sec. 3).
+    pub fn extended_names(&self) -> &'static [&'static str] {
+        match self {
+            Self::Unicycle => &["v"],
+            Self::PlanarQuadrotor { .. } => &["thrust", "thrust_rate"],
+        }
+    }
+
+    /// State dimension n.
+    pub fn state_dim(&self) -> usize {
+        self.state_names().len()
+    }
+
+    /// Input dimension m (2 for both robots).
+    pub fn input_dim(&self) -> usize {
+        self.input_names().len()
+    }
+
+    /// Dimension of the extended state `q_e` (n plus the extra states).
+    pub fn extended_dim(&self) -> usize {
+        self.state_dim() + self.extended_names().len()
+    }
+
+    /// Common relative degree r of the flat outputs after extension (DESIGN.md sec. 3).
+    pub fn relative_degree(&self) -> usize {
+        match self {
+            Self::Unicycle => 2,
+            Self::PlanarQuadrotor { .. } => 4,
+        }
+    }
+}
+
+/// The range sensor: one range to each marker (DESIGN.md sec. 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    /// Marker positions `(x, y)` (m); their count is the output dimension p.
+    pub markers: Vec<[f64; 2]>,
+    /// Range noise covariance R (m^2), p x p.
+    pub noise_covariance: Covariance,
+}
+
+/// A covariance matrix, written either in full or by its diagonal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, deny_unknown_fields, expecting = "a covariance: a full matrix [[..], ..] or { diagonal = [..] }")]
+pub enum Covariance {
+    /// A full symmetric matrix, row by row (squared unit of its quantity).
+    Full(Vec<Vec<f64>>),
+    /// A diagonal matrix.
+    Diagonal {
+        /// The variances on the diagonal (squared unit of their quantity).
+        diagonal: Vec<f64>,
+    },
+}
+
+impl Covariance {
+    /// The `dim x dim` matrix. Meant for a validated covariance: missing entries read as zero.
+    pub fn to_matrix(&self, dim: usize) -> DMatrix<f64> {
+        match self {
+            Self::Full(rows) => {
+                DMatrix::from_fn(dim, dim, |i, j| rows.get(i).and_then(|row| row.get(j)).copied().unwrap_or(0.0))
+            }
+            Self::Diagonal { diagonal } => {
+                DMatrix::from_fn(dim, dim, |i, j| if i == j { diagonal.get(i).copied().unwrap_or(0.0) } else { 0.0 })
+            }
+        }
+    }
+}
+
+/// The nominal initial state and the estimator's prior (letter Sec. IV, DESIGN.md sec. 7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimationConfig {
+    /// Nominal initial state q0 (SI units of each component), length n.
+    pub initial_state: Vec<f64>,
+    /// Prior covariance P0 of the initial estimate (squared units of the state), n x n.
+    pub initial_covariance: Covariance,
+    /// Prior variances of the extended states absent from q (unicycle `[v]` in (m/s)^2; quadrotor
+    /// `[thrust, thrust_rate]` in N^2 and (N/s)^2); default 0.01 each.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extended_prior_variance: Option<Vec<f64>>,
+}
+
+/// Box constraints at every sample (letter Problem 1). A component not listed is unbounded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsConfig {
+    /// `[lower, upper]` per state component name (SI unit of the component), e.g. `x = [0, 15]`.
+    pub state: BTreeMap<String, [f64; 2]>,
+    /// `[lower, upper]` per input component name (SI unit of the component), e.g. `v = [0, 4]`.
+    pub input: BTreeMap<String, [f64; 2]>,
+    /// Distance kept from the flatness singularity: v_min (m/s, unicycle) or f_min (N, quadrotor).
+    pub singularity_margin: f64,
+}
+
+/// The clamped B-spline of the flat output (DESIGN.md sec. 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplineConfig {
+    /// Degree alpha (no unit).
+    pub degree: usize,
+    /// Number L of control points (no unit).
+    pub control_points: usize,
+}
+
+/// The timing law from time to the spline parameter `s in [0, 1]` (DESIGN.md sec. 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", try_from = "RawTiming")]
+pub enum TimingConfig {
+    /// Arc-length law at a constant speed.
+    ConstantSpeed {
+        /// Speed along the path (m/s).
+        speed: f64,
+    },
+    /// `s = (t - t0) / T`.
+    Uniform,
+}
+
+/// `[timing]` as written, before the parameters are checked against the law.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTiming {
+    /// The law name.
+    law: TimingLaw,
+    /// Speed of the constant-speed law (m/s).
+    speed: Option<f64>,
+}
+
+/// The values of `timing.law`.
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TimingLaw {
+    /// `law = "constant_speed"`.
+    ConstantSpeed,
+    /// `law = "uniform"`.
+    Uniform,
+}
+
+impl TryFrom<RawTiming> for TimingConfig {
+    type Error = String;
+
+    fn try_from(raw: RawTiming) -> Result<Self, String> {
+        match (raw.law, raw.speed) {
+            (TimingLaw::ConstantSpeed, Some(speed)) => Ok(Self::ConstantSpeed { speed }),
+            (TimingLaw::ConstantSpeed, None) => Err("timing.speed is required by law = \"constant_speed\"".to_owned()),
+            (TimingLaw::Uniform, None) => Ok(Self::Uniform),
+            (TimingLaw::Uniform, Some(_)) => Err("timing.speed is not a parameter of law = \"uniform\"".to_owned()),
+        }
+    }
+}
+
+/// The horizon `[t0, t0 + T]` with `t0 = 0`, sampled every `dT`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HorizonConfig {
+    /// Duration T (s).
+    pub duration: f64,
+    /// Sampling step dT (s); it must divide T.
+    pub step: f64,
+}
+
+/// The information objective (DESIGN.md sec. 5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InformationConfig {
+    /// Exponent mu > 0 of the mu-norm (no unit), default 10.
+    pub mu: f64,
+}
+
+impl Default for InformationConfig {
+    fn default() -> Self {
+        Self { mu: 10.0 }
+    }
+}
+
+/// Settings of the constrained NLP solver (DESIGN.md sec. 6 and 10).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverConfig {
+    /// NLopt algorithm, default `slsqp`.
+    pub algorithm: Algorithm,
+    /// Relative tolerance on the objective (no unit), default 1e-8.
+    pub ftol_rel: f64,
+    /// Relative tolerance on the control points (no unit), default 1e-6.
+    pub xtol_rel: f64,
+    /// Maximum number of iterations (count), default 300.
+    pub max_iterations: usize,
+    /// Wall-time limit of one optimisation (s), default 10.
+    pub max_seconds: f64,
+    /// Tolerance on each constraint (unit of the constrained quantity), default 1e-8.
+    pub constraint_tolerance: f64,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::default(),
+            ftol_rel: 1e-8,
+            xtol_rel: 1e-6,
+            max_iterations: 300,
+            max_seconds: 10.0,
+            constraint_tolerance: 1e-8,
+        }
+    }
+}
+
+/// NLopt's gradient-based constrained algorithms (DESIGN.md sec. 10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Sequential least squares programming (default).
+    #[default]
+    Slsqp,
+    /// Method of moving asymptotes.
+    Mma,
+    /// Conservative convex separable quadratic approximations.
+    Ccsaq,
+    /// Augmented Lagrangian.
+    Auglag,
+}
+
+/// The random-path generator: the baseline and the initial guess (DESIGN.md sec. 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomConfig {
+    /// Standard deviation of the random-walk step of the free control points (m), default 3.
+    pub step: f64,
+    /// Draws tried before giving up on a feasible path (count), default 20000.
+    pub max_attempts: usize,
+}
+
+impl Default for RandomConfig {
+    fn default() -> Self {
+        Self { step: 3.0, max_attempts: 20_000 }
+    }
+}
+
+/// The Monte-Carlo experiment (letter Fig. 1, DESIGN.md sec. 9).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Number of paths (count); `None` means the robot's default, see `Scenario::default_paths`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paths: Option<usize>,
+    /// Estimator runs per path (count), default 20.
+    pub runs: usize,
+    /// Master seed of every random draw (no unit), default 1.
+    pub seed: u64,
+    /// Methods compared, from `METHOD_NAMES`, default `["random", "as", "as-fl"]`.
+    pub methods: Vec<String>,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self { paths: None, runs: 20, seed: 1, methods: ["random", "as", "as-fl"].map(String::from).to_vec() }
+    }
+}
+
+impl Scenario {
+    /// Range noise covariance R (m^2), p x p with p the number of markers.
+    pub fn noise_covariance(&self) -> DMatrix<f64> {
+        let p = self.sensor.markers.len();
+        self.sensor.noise_covariance.to_matrix(p)
+    }
+
+    /// Prior covariance P0 of the initial state (squared state units), n x n.
+    pub fn initial_covariance(&self) -> DMatrix<f64> {
+        let n = self.robot.state_dim();
+        self.estimation.initial_covariance.to_matrix(n)
+    }
+
+    /// Prior variances of the extended states absent from q, defaults filled.
+    pub fn extended_prior_variances(&self) -> Vec<f64> {
+        let extra = self.robot.extended_names().len();
+        match &self.estimation.extended_prior_variance {
+            Some(variances) => variances.clone(),
+            None => vec![DEFAULT_EXTENDED_PRIOR_VARIANCE; extra],
+        }
+    }
+
+    /// The robot's default number of paths: 100 for the unicycle, 10 for the quadrotor
+    /// (letter Sec. IV).
+    pub fn default_paths(&self) -> usize {
+        match self.robot {
+            RobotConfig::Unicycle => 100,
+            RobotConfig::PlanarQuadrotor { .. } => 10,
+        }
+    }
+
+    /// Number of paths of the experiment: `experiment.paths`, else `default_paths()`.
+    pub fn paths(&self) -> usize {
+        self.experiment.paths.unwrap_or_else(|| self.default_paths())
+    }
+
+    /// Number of sampling steps N = round(T / dT); the samples are `t_i = i dT`, `i = 0..=N`.
+    pub fn steps(&self) -> usize {
+        // A float-to-integer `as` saturates: no panic on an unvalidated horizon.
+        (self.horizon.duration / self.horizon.step).round() as usize
+    }
+
+    /// The same scenario with every optional value made explicit (paths, extended prior).
+    pub fn resolved(&self) -> Scenario {
+        let mut resolved = self.clone();
+        resolved.experiment.paths = Some(self.paths());
+        resolved.estimation.extended_prior_variance = Some(self.extended_prior_variances());
+        resolved
+    }
+}

@@ -1,0 +1,140 @@
+//! Scenario files: everything one experiment needs, read from TOML and validated.
+//!
+//! A scenario names the robot (letter Sec. IV Case A or B), the range sensor, the prior, the
+//! bounds of letter Problem 1, the B-spline, the timing law, the horizon and the settings of the
+//! objective, the solver, the random baseline and the experiment. The shipped scenarios are
+//! `scenarios/unicycle.toml` and `scenarios/quadrotor.toml`, also reachable by name through
+//! [`Scenario::builtin`]. Every error names the field in TOML dotted form and its value:
+//!
+//! ```
+//! use flatsense::scenario::Scenario;
+//!
+//! let text = Scenario::builtin("unicycle").unwrap_or_default();
+//! let broken = text.replace("degree = 2", "degree = 7");
+//! let error = Scenario::from_toml_str(&broken).unwrap_err();
+//! assert_eq!(
+//!     error.to_string(),
+//!     "spline.degree = 7 must be smaller than spline.control_points = 6"
+//! );
+//! ```
+
+mod config;
+mod validate;
+
+pub use config::{
+    Algorithm, BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig, ExperimentConfig,
+    HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario, SensorConfig, SolverConfig,
+    SplineConfig, TimingConfig,
+};
+pub use validate::MARKER_TOLERANCE;
+
+/// Names accepted by [`Scenario::builtin`] and [`Scenario::load`].
+pub const BUILTIN_NAMES: [&str; 2] = ["unicycle", "quadrotor"];
+
+/// Why a scenario could not be read or is not valid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// The text is not TOML or does not match the schema; toml's message names the key and line.
+    #[error("invalid scenario: {message}")]
+    Parse {
+        /// The message of the TOML parser or of serde.
+        message: String,
+    },
+    /// A scenario file could not be read.
+    #[error("cannot read scenario file {path}: {message}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A number is NaN or infinite.
+    #[error("{field} = {value} must be finite")]
+    NotFinite {
+        /// The field, in TOML dotted form.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A vector or matrix has the wrong length.
+    #[error("{field} has length {found}, expected {expected} ({reason})")]
+    DimensionMismatch {
+        /// The field, in TOML dotted form (a matrix row is `field[i]`).
+        field: String,
+        /// The length required.
+        expected: usize,
+        /// The length found.
+        found: usize,
+        /// Why that length is required.
+        reason: String,
+    },
+    /// A symmetric matrix with a positive diagonal that is still not positive definite.
+    #[error("{field} is not positive definite (smallest eigenvalue {smallest_eigenvalue})")]
+    NotPositiveDefinite {
+        /// The field, in TOML dotted form.
+        field: String,
+        /// Its smallest eigenvalue (NaN if it could not be computed).
+        smallest_eigenvalue: f64,
+    },
+    /// Any other invalid value; the message starts with `= value` where there is one.
+    #[error("{field} {message}")]
+    Invalid {
+        /// The field, in TOML dotted form.
+        field: String,
+        /// What is wrong, e.g. `= 7 must be smaller than spline.control_points = 6`.
+        message: String,
+    },
+}
+
+impl ScenarioError {
+    /// The field the error is about, in TOML dotted form (`None` for parse and I/O errors).
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            Self::Parse { .. } | Self::Io { .. } => None,
+            Self::NotFinite { field, .. }
+            | Self::DimensionMismatch { field, .. }
+            | Self::NotPositiveDefinite { field, .. }
+            | Self::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
+impl Scenario {
+    /// Parses a scenario from TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|error| ScenarioError::Parse { message: error.to_string() })?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// The TOML text of a shipped scenario (`"unicycle"` or `"quadrotor"`, see [`BUILTIN_NAMES`]).
+    pub fn builtin(name: &str) -> Option<&'static str> {
+        match name {
+            "unicycle" => Some(include_str!("../../../../scenarios/unicycle.toml")),
+            "quadrotor" => Some(include_str!("../../../../scenarios/quadrotor.toml")),
+            _ => None,
+        }
+    }
+
+    /// Loads a built-in scenario by name, or else the TOML file at the path `name_or_path`.
+    pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
+        if let Some(text) = Self::builtin(name_or_path) {
+            return Self::from_toml_str(text);
+        }
+        let text = std::fs::read_to_string(name_or_path)
+            .map_err(|error| ScenarioError::Io { path: name_or_path.to_owned(), message: error.to_string() })?;
+        Self::from_toml_str(&text)
+    }
+
+    /// The fully resolved scenario as TOML, every default written out ([`Scenario::resolved`]).
+    ///
+    /// A scenario read from TOML always serialises; a value TOML cannot hold (an integer above
+    /// `i64::MAX`, e.g. a seed set in code) yields a TOML comment that reports the failure.
+    pub fn to_toml_string(&self) -> String {
+        match toml::to_string(&self.resolved()) {
+            Ok(text) => text,
+            Err(error) => format!("# this scenario cannot be written as TOML: {error}\n"),
+        }
+    }
+}

@@ -1,0 +1,452 @@
+//! `Scenario::validate`: every check a scenario passes before it reaches the planner. Each error
+//! names the field in TOML dotted form (`estimation.initial_covariance[1][0]`) and its value.
+
+use std::collections::BTreeMap;
+
+use nalgebra::{DMatrix, SymmetricEigen};
+
+use super::{Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError, TimingConfig};
+
+/// Distance (m) under which a point lies on a marker, where the range Jacobian is undefined
+/// (DESIGN.md sec. 3); two markers closer than this coincide.
+pub const MARKER_TOLERANCE: f64 = 1e-6;
+
+/// Relative tolerance within which `horizon.duration / horizon.step` must be an integer.
+const DIVISION_TOLERANCE: f64 = 1e-9;
+
+/// Relative tolerance within which a covariance matrix counts as symmetric.
+const SYMMETRY_TOLERANCE: f64 = 1e-12;
+
+/// Most sampling steps a horizon may have: a guard against absurd allocations downstream.
+const MAX_STEPS: f64 = 1e7;
+
+/// The outcome of one check.
+type Check = Result<(), ScenarioError>;
+
+impl Scenario {
+    /// Checks every field and returns the first problem found, naming the field and its value.
+    /// After `Ok`, every matrix has its dimensions and is symmetric positive definite, and every
+    /// number is finite.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.check_finite()?;
+        self.check_robot()?;
+        self.check_sensor()?;
+        self.check_bounds()?;
+        self.check_estimation()?;
+        self.check_spline()?;
+        self.check_timing()?;
+        self.check_horizon()?;
+        self.check_settings()?;
+        self.check_experiment()
+    }
+
+    /// No NaN or infinity anywhere.
+    fn check_finite(&self) -> Check {
+        if let RobotConfig::PlanarQuadrotor { mass, inertia, gravity } = self.robot {
+            finite("robot.mass", mass)?;
+            finite("robot.inertia", inertia)?;
+            finite("robot.gravity", gravity)?;
+        }
+        for (i, marker) in self.sensor.markers.iter().enumerate() {
+            finite_all(&format!("sensor.markers[{i}]"), marker)?;
+        }
+        finite_covariance("sensor.noise_covariance", &self.sensor.noise_covariance)?;
+        let estimation = &self.estimation;
+        finite_all("estimation.initial_state", &estimation.initial_state)?;
+        finite_covariance("estimation.initial_covariance", &estimation.initial_covariance)?;
+        if let Some(variances) = &estimation.extended_prior_variance {
+            finite_all("estimation.extended_prior_variance", variances)?;
+        }
+        for (table, bounds) in [("state", &self.bounds.state), ("input", &self.bounds.input)] {
+            for (name, bound) in bounds {
+                finite_all(&format!("bounds.{table}.{name}"), bound)?;
+            }
+        }
+        if let TimingConfig::ConstantSpeed { speed } = self.timing {
+            finite("timing.speed", speed)?;
+        }
+        let solver = &self.solver;
+        let scalars = [
+            ("bounds.singularity_margin", self.bounds.singularity_margin),
+            ("horizon.duration", self.horizon.duration),
+            ("horizon.step", self.horizon.step),
+            ("information.mu", self.information.mu),
+            ("solver.ftol_rel", solver.ftol_rel),
+            ("solver.xtol_rel", solver.xtol_rel),
+            ("solver.max_seconds", solver.max_seconds),
+            ("solver.constraint_tolerance", solver.constraint_tolerance),
+            ("random.step", self.random.step),
+        ];
+        scalars.iter().try_for_each(|&(field, value)| finite(field, value))
+    }
+
+    /// Physical parameters are positive.
+    fn check_robot(&self) -> Check {
+        if let RobotConfig::PlanarQuadrotor { mass, inertia, gravity } = self.robot {
+            positive("robot.mass", mass)?;
+            positive("robot.inertia", inertia)?;
+            positive("robot.gravity", gravity)?;
+        }
+        Ok(())
+    }
+
+    /// At least one marker, no two coinciding, and R is a p x p covariance.
+    fn check_sensor(&self) -> Check {
+        let markers = &self.sensor.markers;
+        if markers.is_empty() {
+            return Err(invalid("sensor.markers", "is empty: at least one marker is needed"));
+        }
+        for (j, &later) in markers.iter().enumerate() {
+            for (i, &earlier) in markers.iter().enumerate().take(j) {
+                if distance(earlier, later) < MARKER_TOLERANCE {
+                    let message = format!("= {} coincides with sensor.markers[{i}] = {}", point(later), point(earlier));
+                    return Err(invalid(format!("sensor.markers[{j}]"), message));
+                }
+            }
+        }
+        let noise = &self.sensor.noise_covariance;
+        check_covariance("sensor.noise_covariance", noise, markers.len(), "one per marker")
+    }
+
+    /// Bounds name real components, are ordered, and the singularity margin is positive.
+    fn check_bounds(&self) -> Check {
+        let robot = &self.robot;
+        let state = (robot.state_names(), "state");
+        check_box("bounds.state", &self.bounds.state, state, robot.kind())?;
+        let input = (robot.input_names(), "input");
+        check_box("bounds.input", &self.bounds.input, input, robot.kind())?;
+        positive("bounds.singularity_margin", self.bounds.singularity_margin)
+    }
+
+    /// q0 has length n, lies inside the state bounds and off the markers; P0 is an n x n
+    /// covariance; the extended prior variances are positive, one per extra state.
+    fn check_estimation(&self) -> Check {
+        let robot = &self.robot;
+        let (n, names) = (robot.state_dim(), robot.state_names());
+        let reason = format!("one per component of the {} state {}", robot.kind(), names.join(", "));
+        let q0 = &self.estimation.initial_state;
+        if q0.len() != n {
+            return Err(dimension("estimation.initial_state", n, q0.len(), &reason));
+        }
+        self.check_start_in_bounds()?;
+        self.check_start_off_markers()?;
+        let covariance = &self.estimation.initial_covariance;
+        check_covariance("estimation.initial_covariance", covariance, n, &reason)?;
+        self.check_extended_prior()
+    }
+
+    /// Each bounded component of q0 lies inside its bound.
+    fn check_start_in_bounds(&self) -> Check {
+        let names = self.robot.state_names();
+        for (name, &[lower, upper]) in &self.bounds.state {
+            let Some(index) = names.iter().position(|known| known == name) else {
+                continue;
+            };
+            let Some(&value) = self.estimation.initial_state.get(index) else {
+                continue;
+            };
+            if value < lower || value > upper {
+                let message = format!("= {value} ({name}) is outside bounds.state.{name} = [{lower}, {upper}]");
+                return Err(invalid(format!("estimation.initial_state[{index}]"), message));
+            }
+        }
+        Ok(())
+    }
+
+    /// The start position (the first two components of q0) is not on a marker.
+    fn check_start_off_markers(&self) -> Check {
+        let q0 = &self.estimation.initial_state;
+        let (Some(&x), Some(&y)) = (q0.first(), q0.get(1)) else {
+            return Ok(());
+        };
+        for (i, &marker) in self.sensor.markers.iter().enumerate() {
+            if distance([x, y], marker) < MARKER_TOLERANCE {
+                let message = format!(
+                    "starts at {} within {MARKER_TOLERANCE:e} m of sensor.markers[{i}] = {}: \
+                     the range Jacobian is undefined on a marker",
+                    point([x, y]),
+                    point(marker)
+                );
+                return Err(invalid("estimation.initial_state", message));
+            }
+        }
+        Ok(())
+    }
+
+    /// One positive variance per extended state absent from q.
+    fn check_extended_prior(&self) -> Check {
+        let Some(variances) = &self.estimation.extended_prior_variance else {
+            return Ok(());
+        };
+        let field = "estimation.extended_prior_variance";
+        let extras = self.robot.extended_names();
+        if variances.len() != extras.len() {
+            let reason = format!("one per extended state absent from q: {}", extras.join(", "));
+            return Err(dimension(field, extras.len(), variances.len(), &reason));
+        }
+        let mut entries = variances.iter().enumerate();
+        entries.try_for_each(|(i, &variance)| positive(&format!("{field}[{i}]"), variance))
+    }
+
+    /// The degree suits the control points and the relative degree.
+    fn check_spline(&self) -> Check {
+        let (degree, points) = (self.spline.degree, self.spline.control_points);
+        let (r, kind) = (self.robot.relative_degree(), self.robot.kind());
+        if degree == 0 {
+            return Err(invalid("spline.degree", "= 0 must be at least 1"));
+        }
+        if degree >= points {
+            let message = format!("= {degree} must be smaller than spline.control_points = {points}");
+            return Err(invalid("spline.degree", message));
+        }
+        if degree < r {
+            let message = format!(
+                "= {degree} must be at least the relative degree {r} of the {kind}: \
+                 the inputs need derivatives of the flat output up to order {r}"
+            );
+            return Err(invalid("spline.degree", message));
+        }
+        if points < r + 2 {
+            let message = format!(
+                "= {points} must be at least {} (relative degree {r} + 2): the start pins {r} \
+                 control points and at least two must stay free",
+                r + 2
+            );
+            return Err(invalid("spline.control_points", message));
+        }
+        Ok(())
+    }
+
+    /// The constant-speed law has a positive, admissible speed and a robot of relative degree 2.
+    fn check_timing(&self) -> Check {
+        let TimingConfig::ConstantSpeed { speed } = self.timing else {
+            return Ok(());
+        };
+        positive("timing.speed", speed)?;
+        let (r, kind) = (self.robot.relative_degree(), self.robot.kind());
+        if r != 2 {
+            let message = format!("= constant_speed requires a robot of relative degree 2; {kind} has {r}");
+            return Err(invalid("timing.law", message));
+        }
+        self.check_speed_in_bounds(speed)
+    }
+
+    /// Under the constant-speed law the unicycle's `v` equals the speed at every sample, so the
+    /// speed must satisfy the bounds on `v` and the singularity margin.
+    fn check_speed_in_bounds(&self, speed: f64) -> Check {
+        if self.robot != RobotConfig::Unicycle {
+            return Ok(());
+        }
+        let unbounded = [f64::NEG_INFINITY, f64::INFINITY];
+        let [lower, upper] = self.bounds.input.get("v").copied().unwrap_or(unbounded);
+        let lowest = lower.max(self.bounds.singularity_margin);
+        if speed < lowest || speed > upper {
+            let message = format!(
+                "= {speed} is outside [{lowest}, {upper}], the speeds allowed by bounds.input.v \
+                 and bounds.singularity_margin (under law = constant_speed, v = timing.speed)"
+            );
+            return Err(invalid("timing.speed", message));
+        }
+        Ok(())
+    }
+
+    /// T and dT are positive, dT divides T, and the number of steps is sensible.
+    fn check_horizon(&self) -> Check {
+        let (duration, step) = (self.horizon.duration, self.horizon.step);
+        positive("horizon.duration", duration)?;
+        positive("horizon.step", step)?;
+        if step > duration {
+            let message = format!("= {step} exceeds horizon.duration = {duration}");
+            return Err(invalid("horizon.step", message));
+        }
+        let ratio = duration / step;
+        if (ratio - ratio.round()).abs() > DIVISION_TOLERANCE * ratio {
+            let message = format!("= {step} does not divide horizon.duration = {duration}");
+            return Err(invalid("horizon.step", message));
+        }
+        if ratio > MAX_STEPS {
+            let message = format!(
+                "= {step} gives {ratio:e} steps over horizon.duration = {duration}, \
+                 more than {MAX_STEPS:e}"
+            );
+            return Err(invalid("horizon.step", message));
+        }
+        Ok(())
+    }
+
+    /// Objective, solver and random-path settings are positive.
+    fn check_settings(&self) -> Check {
+        let solver = &self.solver;
+        positive("information.mu", self.information.mu)?;
+        positive("solver.ftol_rel", solver.ftol_rel)?;
+        positive("solver.xtol_rel", solver.xtol_rel)?;
+        positive("solver.constraint_tolerance", solver.constraint_tolerance)?;
+        positive("solver.max_seconds", solver.max_seconds)?;
+        at_least_one("solver.max_iterations", solver.max_iterations)?;
+        positive("random.step", self.random.step)?;
+        at_least_one("random.max_attempts", self.random.max_attempts)
+    }
+
+    /// Counts are at least one; methods are known, distinct and not empty.
+    fn check_experiment(&self) -> Check {
+        let experiment = &self.experiment;
+        at_least_one("experiment.runs", experiment.runs)?;
+        if let Some(paths) = experiment.paths {
+            at_least_one("experiment.paths", paths)?;
+        }
+        let methods = &experiment.methods;
+        let valid = METHOD_NAMES.join(", ");
+        if methods.is_empty() {
+            return Err(invalid("experiment.methods", format!("is empty (valid: {valid})")));
+        }
+        for (j, method) in methods.iter().enumerate() {
+            let field = format!("experiment.methods[{j}]");
+            if !METHOD_NAMES.contains(&method.as_str()) {
+                let message = format!("= \"{method}\" is not a method (valid: {valid})");
+                return Err(invalid(field, message));
+            }
+            if let Some(i) = methods.iter().take(j).position(|earlier| earlier == method) {
+                let message = format!("= \"{method}\" repeats experiment.methods[{i}]");
+                return Err(invalid(field, message));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A `[lower, upper]` table names only components in `names` (of the robot `kind`) and is ordered.
+fn check_box(table: &str, bounds: &BTreeMap<String, [f64; 2]>, (names, what): (&[&str], &str), kind: &str) -> Check {
+    for (name, &[lower, upper]) in bounds {
+        let field = format!("{table}.{name}");
+        if !names.contains(&name.as_str()) {
+            let message = format!("is not a component of the {kind} {what} (valid: {})", names.join(", "));
+            return Err(invalid(field, message));
+        }
+        if lower > upper {
+            let message = format!("= [{lower}, {upper}] has its lower bound above its upper bound");
+            return Err(invalid(field, message));
+        }
+    }
+    Ok(())
+}
+
+/// A `dim x dim` symmetric positive definite covariance; `reason` says why `dim`.
+fn check_covariance(field: &str, covariance: &Covariance, dim: usize, reason: &str) -> Check {
+    match covariance {
+        Covariance::Diagonal { diagonal } => {
+            let field = format!("{field}.diagonal");
+            if diagonal.len() != dim {
+                return Err(dimension(&field, dim, diagonal.len(), reason));
+            }
+            let mut entries = diagonal.iter().enumerate();
+            entries.try_for_each(|(i, &variance)| positive(&format!("{field}[{i}]"), variance))
+        }
+        Covariance::Full(rows) => {
+            if rows.len() != dim {
+                return Err(dimension(field, dim, rows.len(), reason));
+            }
+            for (i, row) in rows.iter().enumerate() {
+                if row.len() != dim {
+                    return Err(dimension(&format!("{field}[{i}]"), dim, row.len(), reason));
+                }
+            }
+            for (i, row) in rows.iter().enumerate() {
+                positive(&format!("{field}[{i}][{i}]"), row[i])?;
+            }
+            check_symmetric(field, rows)?;
+            check_positive_definite(field, covariance.to_matrix(dim))
+        }
+    }
+}
+
+/// Every entry below the diagonal equals its mirror image to a relative tolerance.
+fn check_symmetric(field: &str, rows: &[Vec<f64>]) -> Check {
+    for (i, row) in rows.iter().enumerate() {
+        for (j, &lower) in row.iter().enumerate().take(i) {
+            let Some(&upper) = rows.get(j).and_then(|mirror| mirror.get(i)) else {
+                continue;
+            };
+            if (lower - upper).abs() > SYMMETRY_TOLERANCE * lower.abs().max(upper.abs()) {
+                let message = format!(
+                    "= {lower} differs from {field}[{j}][{i}] = {upper}: \
+                     the matrix must be symmetric"
+                );
+                return Err(invalid(format!("{field}[{i}][{j}]"), message));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A Cholesky factor exists; otherwise the error reports the smallest eigenvalue.
+fn check_positive_definite(field: &str, matrix: DMatrix<f64>) -> Check {
+    if matrix.clone().cholesky().is_some() {
+        return Ok(());
+    }
+    let eigen = SymmetricEigen::try_new(matrix, f64::EPSILON, 1000);
+    let smallest_eigenvalue = eigen.map_or(f64::NAN, |eigen| eigen.eigenvalues.min());
+    Err(ScenarioError::NotPositiveDefinite { field: field.to_owned(), smallest_eigenvalue })
+}
+
+/// Every entry of a covariance is finite.
+fn finite_covariance(field: &str, covariance: &Covariance) -> Check {
+    match covariance {
+        Covariance::Diagonal { diagonal } => finite_all(&format!("{field}.diagonal"), diagonal),
+        Covariance::Full(rows) => {
+            let mut rows = rows.iter().enumerate();
+            rows.try_for_each(|(i, row)| finite_all(&format!("{field}[{i}]"), row))
+        }
+    }
+}
+
+/// Every entry of `values` is finite; the error names the entry `field[i]`.
+fn finite_all(field: &str, values: &[f64]) -> Check {
+    match values.iter().position(|value| !value.is_finite()) {
+        Some(i) => finite(&format!("{field}[{i}]"), values[i]),
+        None => Ok(()),
+    }
+}
+
+/// `value` is neither NaN nor infinite.
+fn finite(field: &str, value: f64) -> Check {
+    if value.is_finite() {
+        return Ok(());
+    }
+    Err(ScenarioError::NotFinite { field: field.to_owned(), value })
+}
+
+/// `value > 0`.
+fn positive(field: &str, value: f64) -> Check {
+    if value > 0.0 {
+        return Ok(());
+    }
+    Err(invalid(field, format!("= {value} must be positive")))
+}
+
+/// `value >= 1`.
+fn at_least_one(field: &str, value: usize) -> Check {
+    if value >= 1 {
+        return Ok(());
+    }
+    Err(invalid(field, format!("= {value} must be at least 1")))
+}
+
+/// An `Invalid` error.
+fn invalid(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid { field: field.into(), message: message.into() }
+}
+
+/// A `DimensionMismatch` error.
+fn dimension(field: &str, expected: usize, found: usize, reason: &str) -> ScenarioError {
+    ScenarioError::DimensionMismatch { field: field.to_owned(), expected, found, reason: reason.to_owned() }
+}
+
+/// A point written `(x, y)`.
+fn point([x, y]: [f64; 2]) -> String {
+    format!("({x}, {y})")
+}
+
+/// Euclidean distance between two points (m).
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}

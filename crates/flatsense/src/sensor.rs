@@ -1,0 +1,175 @@
+//! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
+
+use crate::Real;
+use nalgebra::{Const, DMatrix, DVector, SMatrix, SVector};
+use num_dual::{DualVec, gradient};
+use thiserror::Error;
+
+/// Errors of the sensor layer.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SensorError {
+    /// A sensor needs at least one marker.
+    #[error("sensor.markers is empty: at least one marker is needed")]
+    NoMarkers,
+    /// The weight (inverse covariance) has the wrong shape.
+    #[error("sensor.noise_covariance must be {expected}x{expected}, found {rows}x{cols}")]
+    Dimension {
+        /// number of markers
+        expected: usize,
+        /// rows found
+        rows: usize,
+        /// columns found
+        cols: usize,
+    },
+    /// The covariance is not symmetric positive definite.
+    #[error("sensor.noise_covariance is not symmetric positive definite")]
+    NotPositiveDefinite,
+}
+
+/// Minimum distance to a marker below which the range Jacobian is treated as undefined, m.
+pub const MARKER_CLEARANCE: f64 = 1e-9;
+
+/// Ranges from the planar position (the first two state components) to each marker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RangeSensor {
+    markers: Vec<[f64; 2]>,
+    covariance: DMatrix<f64>,
+    /// lower-triangular `L` with `L L^T = W`, the information weight of one sample
+    weight_factor: DMatrix<f64>,
+    weight: DMatrix<f64>,
+}
+
+impl RangeSensor {
+    /// A sensor with measurement covariance `R` (p x p, m^2) sampled every `dt` seconds; the
+    /// continuous-time Gramian weight is `W = (R dT)^-1` (letter Remark 1).
+    pub fn new(markers: Vec<[f64; 2]>, covariance: DMatrix<f64>, dt: f64) -> Result<Self, SensorError> {
+        let p = markers.len();
+        if p == 0 {
+            return Err(SensorError::NoMarkers);
+        }
+        if covariance.nrows() != p || covariance.ncols() != p {
+            return Err(SensorError::Dimension { expected: p, rows: covariance.nrows(), cols: covariance.ncols() });
+        }
+        if (&covariance - covariance.transpose()).amax() > 1e-12 * covariance.amax() {
+            return Err(SensorError::NotPositiveDefinite);
+        }
+        let inv = covariance.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.inverse();
+        let weight = inv / dt;
+        let weight_factor = weight.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.l();
+        Ok(Self { markers, covariance, weight_factor, weight })
+    }
+
+    /// The markers, m.
+    pub fn markers(&self) -> &[[f64; 2]] {
+        &self.markers
+    }
+
+    /// Number of measurements `p`.
+    pub fn len(&self) -> usize {
+        self.markers.len()
+    }
+
+    /// Always false: a sensor has at least one marker.
+    pub fn is_empty(&self) -> bool {
+        self.markers.is_empty()
+    }
+
+    /// The per-sample measurement covariance `R`, m^2.
+    pub fn covariance(&self) -> &DMatrix<f64> {
+        &self.covariance
+    }
+
+    /// The continuous-time weight `W = (R dT)^-1`.
+    pub fn weight(&self) -> &DMatrix<f64> {
+        &self.weight
+    }
+
+    /// Range to marker `i`.
+    pub fn range<T: Real>(&self, i: usize, p: &SVector<T, 2>) -> T {
+        let m = self.markers[i];
+        let dx = p[0] - T::cst(m[0]);
+        let dy = p[1] - T::cst(m[1]);
+        (dx * dx + dy * dy).sqrt()
+    }
+
+    /// All ranges `h(p)`.
+    pub fn measure(&self, p: &SVector<f64, 2>) -> DVector<f64> {
+        DVector::from_iterator(self.len(), (0..self.len()).map(|i| self.range(i, p)))
+    }
+
+    /// The distance to the nearest marker, m.
+    pub fn clearance(&self, p: &SVector<f64, 2>) -> f64 {
+        (0..self.len()).map(|i| self.range(i, p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Gradient of range `i` with respect to the position, by automatic differentiation.
+    pub fn range_gradient<T: Real>(&self, i: usize, p: &SVector<T, 2>) -> SVector<T, 2> {
+        gradient(|q: SVector<DualVec<T, Const<2>>, 2>| self.range(i, &q), p).1
+    }
+
+    /// `H_p^T W H_p` (2 x 2, position block of `H^T W H`) at position `p`; `None` closer than
+    /// [`MARKER_CLEARANCE`] to a marker.
+    pub fn position_information<T: Real>(&self, p: &SVector<T, 2>) -> Option<SMatrix<T, 2, 2>> {
+        let n = self.len();
+        let mut out = SMatrix::<T, 2, 2>::zeros();
+        let diagonal = (0..n).all(|a| (0..a).all(|b| self.weight_factor[(a, b)] == 0.0));
+        for c in 0..n {
+            // w_c = sum_a L[a, c] grad h_a, so that H^T W H = sum_c w_c w_c^T
+            let mut w = SVector::<T, 2>::zeros();
+            for a in c..n {
+                let l = self.weight_factor[(a, c)];
+                if l == 0.0 || (diagonal && a != c) {
+                    continue;
+                }
+                if self.range(a, &p.map(|x| x.value())) < MARKER_CLEARANCE {
+                    return None;
+                }
+                w += self.range_gradient(a, p) * T::cst(l);
+            }
+            out += w * w.transpose();
+        }
+        Some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn information_matches_h_transpose_w_h() {
+        let r = DMatrix::from_row_slice(2, 2, &[0.1, 0.02, 0.02, 0.2]);
+        let s = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], r.clone(), 0.1).unwrap();
+        let p = SVector::from([3.0, 1.0]);
+        let mut h = DMatrix::zeros(2, 2);
+        for i in 0..2 {
+            let g = s.range_gradient(i, &p);
+            // finite-difference check of the AD gradient
+            for j in 0..2 {
+                let mut pp = p;
+                pp[j] += 1e-6;
+                let mut pm = p;
+                pm[j] -= 1e-6;
+                let fd = (s.range(i, &pp) - s.range(i, &pm)) / 2e-6;
+                assert_relative_eq!(g[j], fd, epsilon = 1e-8);
+                h[(i, j)] = g[j];
+            }
+        }
+        let expected = h.transpose() * (r * 0.1).try_inverse().unwrap() * &h;
+        let got = s.position_information(&p).unwrap();
+        for i in 0..2 {
+            for j in 0..2 {
+                assert_relative_eq!(got[(i, j)], expected[(i, j)], epsilon = 1e-9);
+            }
+        }
+        assert!(s.position_information(&SVector::from([0.0, 5.0])).is_none());
+    }
+
+    #[test]
+    fn rejects_bad_covariances() {
+        assert_eq!(RangeSensor::new(vec![], DMatrix::zeros(0, 0), 0.1), Err(SensorError::NoMarkers));
+        let bad = DMatrix::from_row_slice(2, 2, &[0.1, 0.0, 0.0, -0.1]);
+        assert_eq!(RangeSensor::new(vec![[0.0, 0.0], [1.0, 0.0]], bad, 0.1), Err(SensorError::NotPositiveDefinite));
+    }
+}

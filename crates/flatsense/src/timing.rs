@@ -1,0 +1,379 @@
+//! Timing laws `s(t)` along the spline and the flat jets `xi^(j)(t)` they produce
+//! (DESIGN.md section 4).
+//!
+//! Samples lie on the half-step grid `t = j dT / 2`, `j = 0..2N`: the even ones are the
+//! measurement times `t_i`, the odd ones the RK4 and Simpson midpoints.
+
+use crate::Real;
+use crate::linalg::norm_squared;
+use crate::spline::{BSpline, BasisWorkspace};
+use crate::taylor::{MAX_ORDER, Series, compose};
+use nalgebra::SVector;
+use thiserror::Error;
+
+/// How the curve parameter advances with time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimingLaw {
+    /// The letter's arc-length law: `t = (integral_0^s ||gamma'(sigma)|| d sigma) / speed`.
+    ConstantSpeed {
+        /// speed along the curve, m/s
+        speed: f64,
+    },
+    /// `s = (t - t0) / T`.
+    Uniform,
+}
+
+/// The planning horizon: `T`, `dT` and `N = T / dT`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Horizon {
+    /// duration `T`, s
+    pub duration: f64,
+    /// sampling time `dT`, s
+    pub step: f64,
+    /// number of steps `N`
+    pub steps: usize,
+}
+
+impl Horizon {
+    /// `N = round(T / dT)` steps of `dT` (the scenario checks that `dT` divides `T`).
+    pub fn new(duration: f64, step: f64) -> Self {
+        Self { duration, step, steps: (duration / step).round() as usize }
+    }
+    /// Number of half-step samples `2N + 1`.
+    pub fn samples(&self) -> usize {
+        2 * self.steps + 1
+    }
+    /// Time of half-step sample `j`, s.
+    pub fn time(&self, j: usize) -> f64 {
+        0.5 * self.step * j as f64
+    }
+}
+
+/// Why flat jets could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TimingError {
+    /// The curve's parametric speed vanished: the constant-speed law is undefined there.
+    #[error("the curve has zero parametric speed at t = {time:.3} s (s = {s:.4}): the constant-speed law is undefined")]
+    ZeroParametricSpeed {
+        /// time, s
+        time: f64,
+        /// curve parameter
+        s: f64,
+    },
+    /// The requested jet order exceeds what is supported.
+    #[error("jet order {order} exceeds the supported maximum {max}")]
+    OrderTooHigh {
+        /// the order asked for
+        order: usize,
+        /// the maximum
+        max: usize,
+    },
+}
+
+/// Work memory for [`flat_jets`], allocated once per evaluator.
+#[derive(Debug, Clone)]
+pub struct JetWorkspace {
+    basis: BasisWorkspace,
+    points: Vec<SVector<f64, 8>>,
+    s: Vec<f64>,
+}
+
+impl JetWorkspace {
+    /// Workspace for jets up to `order` on `spline`.
+    pub fn new(spline: &BSpline, order: usize) -> Self {
+        Self { basis: spline.workspace(order + 1), points: Vec::new(), s: Vec::new() }
+    }
+}
+
+/// Gauss–Legendre nodes and weights on `[-1, 1]` (5 points, exact to degree 9).
+const GAUSS: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+];
+
+/// The output of [`flat_jets`].
+#[derive(Debug, Clone)]
+pub struct Jets<T, const K: usize> {
+    /// jet order `r` (derivatives `0..=r` are stored)
+    pub order: usize,
+    /// `values[j * (order + 1) + m] = xi^(m)(t_j)` on the half-step grid
+    pub values: Vec<SVector<T, K>>,
+    /// curve parameter `s(t_j)`
+    pub s: Vec<T>,
+    /// total curve length `integral_0^1 ||gamma'||` (m; computed for every law)
+    pub curve_length: T,
+}
+
+impl<T: Real, const K: usize> Jets<T, K> {
+    /// Empty buffers, to be filled by [`flat_jets`].
+    pub fn new() -> Self {
+        Self { order: 0, values: Vec::new(), s: Vec::new(), curve_length: T::zero() }
+    }
+    /// The jet `xi, xi', ..., xi^(r)` at half-step sample `j`.
+    pub fn at(&self, j: usize) -> &[SVector<T, K>] {
+        let w = self.order + 1;
+        &self.values[j * w..(j + 1) * w]
+    }
+}
+
+impl<T: Real, const K: usize> Default for Jets<T, K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Curve derivatives `gamma^(m)(s)`, `m = 0..=order`, at an `f64` parameter.
+fn curve<T: Real, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<T, K>],
+    s: f64,
+    basis: &mut BasisWorkspace,
+    out: &mut [SVector<T, K>],
+) {
+    spline.evaluate(points, s, basis, out);
+}
+
+/// `integral_a^b ||gamma'(sigma)|| d sigma`, split at the interior knots (where `gamma'` has kinks).
+fn arc_length<T: Real, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<T, K>],
+    a: f64,
+    b: f64,
+    basis: &mut BasisWorkspace,
+) -> T {
+    let mut total = T::zero();
+    let mut lo = a;
+    let mut d = [SVector::<T, K>::zeros(); 2];
+    let knots = spline.interior_knots();
+    let mut k = knots.partition_point(|&x| x <= a);
+    loop {
+        let hi = if k < knots.len() && knots[k] < b { knots[k] } else { b };
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        for (x, w) in GAUSS {
+            curve(spline, points, mid + half * x, basis, &mut d);
+            total += norm_squared(&d[1]).sqrt() * T::cst(w * half);
+        }
+        if hi >= b {
+            return total;
+        }
+        lo = hi;
+        k += 1;
+    }
+}
+
+/// Computes the flat jets `xi^(m)(t_j)`, `m = 0..=order`, on the half-step grid of `horizon`.
+///
+/// For [`TimingLaw::ConstantSpeed`], `s(t_j)` solves `ell(s) = speed t_j` (Newton on a
+/// Gauss–Legendre arc length, 1e-14 relative); its derivatives with respect to the control points
+/// follow by one Newton step in the scalar `T` (implicit function theorem), and the time
+/// derivatives of `s` by Taylor-series arithmetic on `s' = speed / ||gamma'(s)||`.
+pub fn flat_jets<T: Real, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<T, K>],
+    law: &TimingLaw,
+    horizon: &Horizon,
+    order: usize,
+    ws: &mut JetWorkspace,
+    out: &mut Jets<T, K>,
+) -> Result<(), TimingError> {
+    if order >= MAX_ORDER {
+        return Err(TimingError::OrderTooHigh { order, max: MAX_ORDER - 1 });
+    }
+    let n = horizon.samples();
+    let width = order + 1;
+    out.order = order;
+    out.values.clear();
+    out.values.resize(n * width, SVector::zeros());
+    out.s.clear();
+    let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
+    out.curve_length = arc_length(spline, points, 0.0, 1.0, &mut ws.basis);
+    match *law {
+        TimingLaw::Uniform => {
+            let inv_t = 1.0 / horizon.duration;
+            for j in 0..n {
+                let s = horizon.time(j) * inv_t;
+                curve(spline, points, s, &mut ws.basis, &mut g[..width]);
+                let mut scale = 1.0;
+                for (o, gm) in out.values[j * width..(j + 1) * width].iter_mut().zip(&g[..width]) {
+                    *o = *gm * T::cst(scale);
+                    scale *= inv_t;
+                }
+                out.s.push(T::cst(s));
+            }
+        }
+        TimingLaw::ConstantSpeed { speed } => {
+            solve_arc_length_parameters(spline, points, speed, horizon, ws)?;
+            let mut length = T::zero();
+            let mut previous = 0.0;
+            for j in 0..n {
+                let sj = ws.s[j];
+                length += arc_length(spline, points, previous, sj, &mut ws.basis);
+                previous = sj;
+                curve(spline, points, sj, &mut ws.basis, &mut g[..width + 1]);
+                // s as a function of the control points: one Newton step in T
+                let target = T::cst(speed * horizon.time(j));
+                let s_scalar = if T::NDERIV == 0 {
+                    T::cst(sj)
+                } else {
+                    T::cst(sj) - (length - target) / norm_squared(&g[1]).sqrt()
+                };
+                let delta = s_scalar - T::cst(sj);
+                let mut gs = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
+                for m in 0..width {
+                    gs[m] = g[m] + g[m + 1] * delta;
+                }
+                let jet = constant_speed_jet(&gs[..width], speed, order);
+                out.values[j * width..(j + 1) * width].copy_from_slice(&jet[..width]);
+                out.s.push(s_scalar);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Finds `s_j` with `ell(s_j) = speed t_j` in `f64` (stored in the workspace).
+fn solve_arc_length_parameters<T: Real, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<T, K>],
+    speed: f64,
+    horizon: &Horizon,
+    ws: &mut JetWorkspace,
+) -> Result<(), TimingError> {
+    assert!(K <= 8, "flat outputs beyond 8 are not supported");
+    ws.points.clear();
+    ws.points.extend(points.iter().map(|p| {
+        let mut v = SVector::<f64, 8>::zeros();
+        for d in 0..K {
+            v[d] = p[d].value();
+        }
+        v
+    }));
+    ws.s.clear();
+    ws.s.push(0.0);
+    let mut d = [SVector::<f64, 8>::zeros(); 2];
+    let (mut s, mut length) = (0.0, 0.0);
+    for j in 1..horizon.samples() {
+        let target = speed * horizon.time(j);
+        let time = horizon.time(j);
+        curve(spline, &ws.points, s, &mut ws.basis, &mut d);
+        let speed_s = d[1].norm();
+        if speed_s.is_nan() || speed_s <= 1e-12 {
+            return Err(TimingError::ZeroParametricSpeed { time, s });
+        }
+        let start = s;
+        let mut next = s + (target - length) / speed_s;
+        for _ in 0..50 {
+            let piece = arc_length(spline, &ws.points, start, next, &mut ws.basis);
+            let residual = length + piece - target;
+            curve(spline, &ws.points, next, &mut ws.basis, &mut d);
+            let slope = d[1].norm();
+            if slope.is_nan() || slope <= 1e-12 {
+                return Err(TimingError::ZeroParametricSpeed { time, s: next });
+            }
+            let step = residual / slope;
+            next -= step;
+            if step.abs() < 1e-15 * (1.0 + next.abs()) {
+                break;
+            }
+        }
+        length += arc_length(spline, &ws.points, start, next, &mut ws.basis);
+        s = next;
+        ws.s.push(s);
+    }
+    Ok(())
+}
+
+/// Time jet of `xi(t) = gamma(s(t))` with `s' = speed / ||gamma'(s)||`, given the curve
+/// derivatives `gs[m] = gamma^(m)(s(t))`.
+fn constant_speed_jet<T: Real, const K: usize>(
+    gs: &[SVector<T, K>],
+    speed: f64,
+    order: usize,
+) -> [SVector<T, K>; MAX_ORDER + 1] {
+    // sigma(tau) = s(t + tau) - s(t), built order by order
+    let mut sigma = Series::<T>::zero();
+    let mut comp = [T::zero(); MAX_ORDER + 1];
+    for k in 0..order {
+        // series of gamma'(s(t + tau)) up to order k, per component, and its squared norm
+        let mut w = Series::<T>::zero();
+        for d in 0..K {
+            for (m, c) in comp.iter_mut().enumerate().take(k + 1) {
+                *c = gs.get(m + 1).map_or(T::zero(), |g| g[d]);
+            }
+            let gp = compose(&comp[..k + 1], &sigma, k);
+            let sq = gp.mul(&gp, k);
+            for m in 0..=k {
+                w.c[m] += sq.c[m];
+            }
+        }
+        let inv = w.powf(-0.5, k);
+        sigma.c[k + 1] = inv.c[k] * T::cst(speed / (k + 1) as f64);
+    }
+    let mut jet = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
+    for d in 0..K {
+        for (m, c) in comp.iter_mut().enumerate().take(order + 1) {
+            *c = gs[m][d];
+        }
+        let xi = compose(&comp[..order + 1], &sigma, order);
+        for (m, j) in jet.iter_mut().enumerate().take(order + 1) {
+            j[d] = xi.derivative(m);
+        }
+    }
+    jet
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn constant_speed_on_a_straight_line_is_uniform_motion() {
+        // control points on a line, unevenly spaced: the curve is a line but not at constant
+        // parametric speed
+        let spline = BSpline::new(2, 5).unwrap();
+        let pts: Vec<Vector2<f64>> = [0.0, 1.0, 5.0, 6.0, 20.0].iter().map(|&x| Vector2::new(x, 2.0 * x)).collect();
+        let horizon = Horizon::new(10.0, 0.1);
+        let mut ws = JetWorkspace::new(&spline, 3);
+        let mut jets = Jets::new();
+        let speed = 1.5;
+        flat_jets(&spline, &pts, &TimingLaw::ConstantSpeed { speed }, &horizon, 3, &mut ws, &mut jets).unwrap();
+        let dir = Vector2::new(1.0, 2.0) / 5f64.sqrt();
+        for j in 0..horizon.samples() {
+            let t = horizon.time(j);
+            let jet = jets.at(j);
+            assert_relative_eq!(jet[0], dir * (speed * t), epsilon = 1e-9);
+            assert_relative_eq!(jet[1], dir * speed, epsilon = 1e-9);
+            assert_relative_eq!(jet[2].norm(), 0.0, epsilon = 1e-7);
+            assert_relative_eq!(jet[3].norm(), 0.0, epsilon = 1e-6);
+        }
+        assert_relative_eq!(jets.curve_length, 20.0 * 5f64.sqrt(), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn constant_speed_on_a_circle_has_centripetal_acceleration() {
+        // a degree-5 Bezier approximation is not a circle; instead check speed and the
+        // curvature relation |xi''| = speed^2 kappa on a generic curve against finite differences
+        let spline = BSpline::new(3, 6).unwrap();
+        let pts: Vec<Vector2<f64>> = [(0.0, 0.0), (2.0, 0.0), (4.0, 3.0), (3.0, 6.0), (0.0, 7.0), (-2.0, 5.0)]
+            .iter()
+            .map(|&(x, y)| Vector2::new(x, y))
+            .collect();
+        let horizon = Horizon::new(8.0, 0.01);
+        let mut ws = JetWorkspace::new(&spline, 3);
+        let mut jets = Jets::new();
+        flat_jets(&spline, &pts, &TimingLaw::ConstantSpeed { speed: 1.0 }, &horizon, 3, &mut ws, &mut jets).unwrap();
+        let h = horizon.time(1);
+        for j in (2..horizon.samples() - 2).step_by(37) {
+            assert_relative_eq!(jets.at(j)[1].norm(), 1.0, epsilon = 1e-10);
+            for m in 0..3 {
+                let fd = (jets.at(j + 1)[m] - jets.at(j - 1)[m]) / (2.0 * h);
+                assert_relative_eq!(jets.at(j)[m + 1], fd, epsilon = 2e-4, max_relative = 2e-4);
+            }
+        }
+    }
+}

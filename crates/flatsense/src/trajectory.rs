@@ -1,0 +1,195 @@
+//! The planned trajectory as a value object: control points in, states and inputs out
+//! (DESIGN.md section 2: spline -> timing law -> flat jets -> states and inputs).
+
+use crate::Real;
+use crate::model::FlatSystem;
+use crate::spline::BSpline;
+use crate::timing::{Horizon, JetWorkspace, Jets, TimingError, TimingLaw, flat_jets};
+use nalgebra::SVector;
+use thiserror::Error;
+
+/// Why a trajectory could not be sampled.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TrajectoryError {
+    /// The timing law failed.
+    #[error(transparent)]
+    Timing(#[from] TimingError),
+    /// The path reaches a flatness singularity (unicycle `v = 0`, quadrotor `f = 0`).
+    #[error("the path reaches a flatness singularity at sample {sample} (t = {time:.3} s): margin = {value:.3e}")]
+    Singular {
+        /// half-step sample index (`t = sample dT / 2`)
+        sample: usize,
+        /// time, s
+        time: f64,
+        /// the model's singularity margin there
+        value: f64,
+    },
+    /// A non-finite number appeared in the states or inputs.
+    #[error("non-finite {what} at sample {sample} (t = {time:.3} s)")]
+    NonFinite {
+        /// which quantity
+        what: &'static str,
+        /// half-step sample index
+        sample: usize,
+        /// time, s
+        time: f64,
+    },
+}
+
+/// Everything the information objectives and constraints need at the half-step samples.
+#[derive(Debug, Clone)]
+pub struct Trajectory<T, const N: usize, const K: usize, const NE: usize> {
+    /// the horizon sampled
+    pub horizon: Horizon,
+    /// flat jets `xi..xi^(r)` at every half-step sample
+    pub jets: Jets<T, K>,
+    /// Brunovsky state `eta`
+    pub eta: Vec<SVector<T, NE>>,
+    /// flat input `v = xi^(r)`
+    pub flat_input: Vec<SVector<T, K>>,
+    /// extended state `q_e`
+    pub extended_state: Vec<SVector<T, NE>>,
+    /// extended input `u_e`
+    pub extended_input: Vec<SVector<T, K>>,
+    /// state `q` (leading block of `q_e`)
+    pub state: Vec<SVector<T, N>>,
+    /// physical input `u`
+    pub input: Vec<SVector<T, K>>,
+    /// the model's singularity margin
+    pub margin: Vec<T>,
+}
+
+/// Builds [`Trajectory`] values, holding the work memory (allocate once, sample many times).
+#[derive(Debug, Clone)]
+pub struct Sampler {
+    spline: BSpline,
+    law: TimingLaw,
+    horizon: Horizon,
+    workspace: JetWorkspace,
+    order: usize,
+}
+
+impl Sampler {
+    /// A sampler for curves of `spline`, timed by `law` over `horizon`, with jets up to `order`
+    /// (the model's relative degree).
+    pub fn new(spline: BSpline, law: TimingLaw, horizon: Horizon, order: usize) -> Self {
+        let workspace = JetWorkspace::new(&spline, order);
+        Self { spline, law, horizon, workspace, order }
+    }
+
+    /// The spline basis.
+    pub fn spline(&self) -> &BSpline {
+        &self.spline
+    }
+
+    /// The horizon.
+    pub fn horizon(&self) -> &Horizon {
+        &self.horizon
+    }
+
+    /// The timing law.
+    pub fn law(&self) -> &TimingLaw {
+        &self.law
+    }
+
+    /// Samples the trajectory of `model` along the curve with control points `points`,
+    /// reusing the buffers of `out`.
+    pub fn sample<M, T, const N: usize, const K: usize, const NE: usize>(
+        &mut self,
+        model: &M,
+        points: &[SVector<T, K>],
+        out: &mut Trajectory<T, N, K, NE>,
+    ) -> Result<(), TrajectoryError>
+    where
+        M: FlatSystem<N, K, NE>,
+        T: Real,
+    {
+        flat_jets(&self.spline, points, &self.law, &self.horizon, self.order, &mut self.workspace, &mut out.jets)?;
+        out.horizon = self.horizon;
+        let n = self.horizon.samples();
+        for buf in [&mut out.flat_input, &mut out.extended_input, &mut out.input] {
+            buf.clear();
+        }
+        out.eta.clear();
+        out.extended_state.clear();
+        out.state.clear();
+        out.margin.clear();
+        let r = NE / K;
+        for j in 0..n {
+            let time = self.horizon.time(j);
+            let jet = out.jets.at(j);
+            let mut eta = SVector::<T, NE>::zeros();
+            for (m, block) in jet.iter().take(r).enumerate() {
+                for d in 0..K {
+                    eta[m * K + d] = block[d];
+                }
+            }
+            let v = jet[r];
+            let qe = model.eta_to_extended(&eta);
+            let margin = model.singularity_margin(&qe);
+            if margin.value().is_nan() || margin.value() <= 1e-12 {
+                return Err(TrajectoryError::Singular { sample: j, time, value: margin.value() });
+            }
+            let ue = model.extended_input(&qe, &v).ok_or(TrajectoryError::Singular {
+                sample: j,
+                time,
+                value: margin.value(),
+            })?;
+            let u = model.physical_input(&qe, &ue);
+            if qe.iter().chain(ue.iter()).any(|x| !x.value().is_finite()) {
+                return Err(TrajectoryError::NonFinite { what: "state or input", sample: j, time });
+            }
+            out.state.push(qe.fixed_rows::<N>(0).into_owned());
+            out.eta.push(eta);
+            out.flat_input.push(v);
+            out.extended_state.push(qe);
+            out.extended_input.push(ue);
+            out.input.push(u);
+            out.margin.push(margin);
+        }
+        Ok(())
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> Trajectory<T, N, K, NE> {
+    /// Empty buffers.
+    pub fn new() -> Self {
+        Self {
+            horizon: Horizon::new(1.0, 1.0),
+            jets: Jets::new(),
+            eta: Vec::new(),
+            flat_input: Vec::new(),
+            extended_state: Vec::new(),
+            extended_input: Vec::new(),
+            state: Vec::new(),
+            input: Vec::new(),
+            margin: Vec::new(),
+        }
+    }
+
+    /// Number of half-step samples `2N + 1`.
+    pub fn len(&self) -> usize {
+        self.state.len()
+    }
+
+    /// True before the first [`Sampler::sample`].
+    pub fn is_empty(&self) -> bool {
+        self.state.is_empty()
+    }
+
+    /// Index of the last sample (`t_f`).
+    pub fn last(&self) -> usize {
+        self.state.len() - 1
+    }
+
+    /// The planar positions at the measurement times `t_0..t_N` (even samples), m.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.state.iter().step_by(2).map(|q| [q[0].value(), q[1].value()]).collect()
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> Default for Trajectory<T, N, K, NE> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
