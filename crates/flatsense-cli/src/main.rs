@@ -1,1 +1,4 @@
+mod figures;
+mod report;
+
 fn main() {}
