@@ -24,6 +24,7 @@ pub mod gramian;
 pub mod linalg;
 pub mod model;
 pub mod objective;
+pub mod plan;
 pub mod problem;
 pub mod real;
 pub mod scenario;

@@ -63,6 +63,8 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
     pub state_names: &'static [&'static str],
     /// names of the input components
     pub input_names: &'static [&'static str],
+    /// names of the extended states absent from `q`
+    pub extended_names: &'static [&'static str],
     /// possibly non-zero entries of `A = df/dq`
     pub pattern: Vec<(usize, usize)>,
 }
@@ -165,9 +167,69 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             singularity_margin: scenario.bounds.singularity_margin,
             state_names: scenario.robot.state_names(),
             input_names: scenario.robot.input_names(),
+            extended_names: scenario.robot.extended_names(),
             pattern,
             model,
         })
+    }
+
+    /// `eta(t0) = F_eta(q0, extras)`: the Brunovsky state at the start for given values of the
+    /// extended states absent from `q`.
+    pub fn initial_eta<T: Real>(&self, extras: &[T]) -> SVector<T, NE> {
+        let mut qe = SVector::<T, NE>::zeros();
+        for i in 0..N {
+            qe[i] = T::cst(self.initial_state[i]);
+        }
+        for (i, e) in extras.iter().enumerate().take(NE - N) {
+            qe[N + i] = *e;
+        }
+        self.model.extended_to_eta(&qe)
+    }
+
+    /// Bounds of the free extended initial states: an input's bounds when the extended state is
+    /// that input (unicycle `v`, quadrotor `thrust`), raised to the singularity margin for the
+    /// singular one; `[-10, 10]` (unit/s) otherwise (quadrotor `thrust_rate`).
+    pub fn extra_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut lo = Vec::new();
+        let mut hi = Vec::new();
+        for (i, name) in self.extended_names.iter().enumerate() {
+            let bound = self
+                .input_names
+                .iter()
+                .position(|n| n == name)
+                .and_then(|c| self.input_bounds.iter().find(|b| b.0 == c));
+            let (l, h) = match bound {
+                Some(&(_, l, h)) => (l, h),
+                None if i == 0 => (self.singularity_margin, 100.0 * self.singularity_margin.max(1.0)),
+                None => (-10.0, 10.0),
+            };
+            let l = if i == 0 { l.max(self.singularity_margin) } else { l };
+            lo.push(l);
+            hi.push(h.max(l));
+        }
+        (lo, hi)
+    }
+
+    /// The box for free control points: the state bounds of `(x, y)` widened by half their size on
+    /// each side (`+-100 m` around the start where a coordinate is unbounded).
+    pub fn position_box(&self) -> (SVector<f64, K>, SVector<f64, K>) {
+        let mut lo = SVector::<f64, K>::zeros();
+        let mut hi = SVector::<f64, K>::zeros();
+        for d in 0..K {
+            let start = self.initial_state[d.min(N - 1)];
+            match self.state_bounds.iter().find(|b| b.0 == d) {
+                Some(&(_, l, h)) => {
+                    let w = 0.5 * (h - l);
+                    lo[d] = l - w;
+                    hi[d] = h + w;
+                }
+                None => {
+                    lo[d] = start - 100.0;
+                    hi[d] = start + 100.0;
+                }
+            }
+        }
+        (lo, hi)
     }
 
     /// A fresh sampler (work memory) for this problem.

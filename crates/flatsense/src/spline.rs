@@ -232,6 +232,97 @@ impl BSpline {
     }
 }
 
+/// The curve in piecewise-polynomial form: per knot span `[a_k, a_{k+1})` the Taylor coefficients
+/// `c_m = gamma^(m)(a_k) / m!`, so that evaluation is a Horner scheme (no basis recursion). The end
+/// pieces extend beyond `[0, 1]`.
+#[derive(Debug, Clone)]
+pub struct Piecewise<T, const K: usize> {
+    degree: usize,
+    breaks: Vec<f64>,
+    coeffs: Vec<SVector<T, K>>,
+}
+
+impl<T: Real, const K: usize> Piecewise<T, K> {
+    /// Empty buffers, filled by [`BSpline::piecewise`].
+    pub fn new() -> Self {
+        Self { degree: 0, breaks: Vec::new(), coeffs: Vec::new() }
+    }
+
+    /// The span starts and the final break (`0, ..., 1`).
+    pub fn breaks(&self) -> &[f64] {
+        &self.breaks
+    }
+
+    fn piece(&self, s: f64) -> usize {
+        let spans = self.breaks.len() - 1;
+        let k = self.breaks.partition_point(|&b| b <= s);
+        k.clamp(1, spans) - 1
+    }
+
+    /// `gamma^(j)(s)` for `j = 0..out.len()-1`.
+    pub fn evaluate(&self, s: f64, out: &mut [SVector<T, K>]) {
+        let k = self.piece(s);
+        let p1 = self.degree + 1;
+        let c = &self.coeffs[k * p1..(k + 1) * p1];
+        let x = T::cst(s - self.breaks[k]);
+        for (j, o) in out.iter_mut().enumerate() {
+            if j > self.degree {
+                *o = SVector::zeros();
+                continue;
+            }
+            // sum_{m >= j} c_m m!/(m-j)! x^(m-j), by Horner from the top
+            let mut acc = SVector::<T, K>::zeros();
+            for m in (j..=self.degree).rev() {
+                let mut f = 1.0;
+                for t in (m - j + 1)..=m {
+                    f *= t as f64;
+                }
+                acc = acc * x + c[m] * T::cst(f);
+            }
+            *o = acc;
+        }
+    }
+}
+
+impl<T: Real, const K: usize> Default for Piecewise<T, K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl BSpline {
+    /// Converts the curve with control points `points` to piecewise-polynomial form.
+    pub fn piecewise<T: Real, const K: usize>(
+        &self,
+        points: &[SVector<T, K>],
+        ws: &mut BasisWorkspace,
+        out: &mut Piecewise<T, K>,
+    ) {
+        let p = self.degree;
+        out.degree = p;
+        out.breaks.clear();
+        out.coeffs.clear();
+        let mut derivs = [SVector::<T, K>::zeros(); 16];
+        assert!(p < 16 && ws.max_order >= p, "workspace too small for the piecewise form");
+        for span in p..self.count {
+            let a = self.knots[span];
+            if self.knots[span + 1] <= a {
+                continue;
+            }
+            out.breaks.push(a);
+            self.evaluate(points, a, ws, &mut derivs[..=p]);
+            let mut fact = 1.0;
+            for (m, d) in derivs[..=p].iter().enumerate() {
+                if m > 1 {
+                    fact *= m as f64;
+                }
+                out.coeffs.push(*d * T::cst(1.0 / fact));
+            }
+        }
+        out.breaks.push(self.knots[self.count]);
+    }
+}
+
 impl BasisWorkspace {
     /// The `k`-th derivative of basis function `index` from the last [`BSpline::basis`] call
     /// (zero for functions that vanish at that point).
@@ -249,6 +340,24 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use nalgebra::Vector2;
+
+    #[test]
+    fn piecewise_form_matches_the_basis() {
+        let b = BSpline::new(3, 7).unwrap();
+        let pts: Vec<Vector2<f64>> = (0..7).map(|i| Vector2::new(i as f64, ((i * i) % 5) as f64)).collect();
+        let mut ws = b.workspace(4);
+        let mut pp = Piecewise::new();
+        b.piecewise(&pts, &mut ws, &mut pp);
+        for s in [0.0, 0.1, 0.25, 0.3, 0.5, 0.77, 0.999, 1.0, 1.2, -0.1] {
+            let mut a = [Vector2::zeros(); 5];
+            let mut c = [Vector2::zeros(); 5];
+            b.evaluate(&pts, s, &mut ws, &mut a);
+            pp.evaluate(s, &mut c);
+            for j in 0..5 {
+                assert_relative_eq!(a[j], c[j], epsilon = 1e-9, max_relative = 1e-12);
+            }
+        }
+    }
 
     #[test]
     fn rejects_bad_shapes() {

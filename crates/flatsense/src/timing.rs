@@ -6,7 +6,7 @@
 
 use crate::Real;
 use crate::linalg::norm_squared;
-use crate::spline::{BSpline, BasisWorkspace};
+use crate::spline::{BSpline, BasisWorkspace, Piecewise};
 use crate::taylor::{MAX_ORDER, Series, compose};
 use nalgebra::SVector;
 use thiserror::Error;
@@ -74,14 +74,13 @@ pub enum TimingError {
 #[derive(Debug, Clone)]
 pub struct JetWorkspace {
     basis: BasisWorkspace,
-    points: Vec<SVector<f64, 8>>,
     s: Vec<f64>,
 }
 
 impl JetWorkspace {
     /// Workspace for jets up to `order` on `spline`.
     pub fn new(spline: &BSpline, order: usize) -> Self {
-        Self { basis: spline.workspace(order + 1), points: Vec::new(), s: Vec::new() }
+        Self { basis: spline.workspace((order + 1).max(spline.degree())), s: Vec::new() }
     }
 }
 
@@ -125,35 +124,20 @@ impl<T: Real, const K: usize> Default for Jets<T, K> {
     }
 }
 
-/// Curve derivatives `gamma^(m)(s)`, `m = 0..=order`, at an `f64` parameter.
-fn curve<T: Real, const K: usize>(
-    spline: &BSpline,
-    points: &[SVector<T, K>],
-    s: f64,
-    basis: &mut BasisWorkspace,
-    out: &mut [SVector<T, K>],
-) {
-    spline.evaluate(points, s, basis, out);
-}
-
-/// `integral_a^b ||gamma'(sigma)|| d sigma`, split at the interior knots (where `gamma'` has kinks).
-fn arc_length<T: Real, const K: usize>(
-    spline: &BSpline,
-    points: &[SVector<T, K>],
-    a: f64,
-    b: f64,
-    basis: &mut BasisWorkspace,
-) -> T {
+/// `integral_a^b ||gamma'(sigma)|| d sigma` (`a <= b`), split at the breaks of the piecewise form
+/// (where `gamma'` has kinks).
+fn arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, a: f64, b: f64) -> T {
     let mut total = T::zero();
     let mut lo = a;
     let mut d = [SVector::<T, K>::zeros(); 2];
-    let knots = spline.interior_knots();
-    let mut k = knots.partition_point(|&x| x <= a);
+    let breaks = pp.breaks();
+    let inner = &breaks[1..breaks.len() - 1];
+    let mut k = inner.partition_point(|&x| x <= a);
     loop {
-        let hi = if k < knots.len() && knots[k] < b { knots[k] } else { b };
+        let hi = if k < inner.len() && inner[k] < b { inner[k] } else { b };
         let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
         for (x, w) in GAUSS {
-            curve(spline, points, mid + half * x, basis, &mut d);
+            pp.evaluate(mid + half * x, &mut d);
             total += norm_squared(&d[1]).sqrt() * T::cst(w * half);
         }
         if hi >= b {
@@ -164,10 +148,22 @@ fn arc_length<T: Real, const K: usize>(
     }
 }
 
+/// Total length `integral_0^1 ||gamma'(s)|| ds` of the curve with control points `points` (m),
+/// by Gauss–Legendre quadrature split at the knots.
+pub fn curve_length<T: Real, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<T, K>],
+    basis: &mut BasisWorkspace,
+) -> T {
+    let mut pp = Piecewise::new();
+    spline.piecewise(points, basis, &mut pp);
+    arc_length(&pp, 0.0, 1.0)
+}
+
 /// Computes the flat jets `xi^(m)(t_j)`, `m = 0..=order`, on the half-step grid of `horizon`.
 ///
 /// For [`TimingLaw::ConstantSpeed`], `s(t_j)` solves `ell(s) = speed t_j` (Newton on a
-/// Gauss–Legendre arc length, 1e-14 relative); its derivatives with respect to the control points
+/// Gauss–Legendre arc length, 1e-15 relative); its derivatives with respect to the control points
 /// follow by one Newton step in the scalar `T` (implicit function theorem), and the time
 /// derivatives of `s` by Taylor-series arithmetic on `s' = speed / ||gamma'(s)||`.
 pub fn flat_jets<T: Real, const K: usize>(
@@ -188,14 +184,16 @@ pub fn flat_jets<T: Real, const K: usize>(
     out.values.clear();
     out.values.resize(n * width, SVector::zeros());
     out.s.clear();
+    let mut pp = Piecewise::new();
+    spline.piecewise(points, &mut ws.basis, &mut pp);
     let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
-    out.curve_length = arc_length(spline, points, 0.0, 1.0, &mut ws.basis);
+    out.curve_length = arc_length(&pp, 0.0, 1.0);
     match *law {
         TimingLaw::Uniform => {
             let inv_t = 1.0 / horizon.duration;
             for j in 0..n {
                 let s = horizon.time(j) * inv_t;
-                curve(spline, points, s, &mut ws.basis, &mut g[..width]);
+                pp.evaluate(s, &mut g[..width]);
                 let mut scale = 1.0;
                 for (o, gm) in out.values[j * width..(j + 1) * width].iter_mut().zip(&g[..width]) {
                     *o = *gm * T::cst(scale);
@@ -205,19 +203,22 @@ pub fn flat_jets<T: Real, const K: usize>(
             }
         }
         TimingLaw::ConstantSpeed { speed } => {
-            solve_arc_length_parameters(spline, points, speed, horizon, ws)?;
+            let values: Vec<SVector<f64, K>> = points.iter().map(|p| p.map(|x| x.value())).collect();
+            let mut pp_values = Piecewise::new();
+            spline.piecewise(&values, &mut ws.basis, &mut pp_values);
+            solve_arc_length_parameters(&pp_values, speed, horizon, &mut ws.s)?;
             let mut length = T::zero();
             let mut previous = 0.0;
             for j in 0..n {
                 let sj = ws.s[j];
-                length += arc_length(spline, points, previous, sj, &mut ws.basis);
-                previous = sj;
-                curve(spline, points, sj, &mut ws.basis, &mut g[..width + 1]);
+                pp.evaluate(sj, &mut g[..width + 1]);
                 // s as a function of the control points: one Newton step in T
-                let target = T::cst(speed * horizon.time(j));
                 let s_scalar = if T::NDERIV == 0 {
                     T::cst(sj)
                 } else {
+                    length += arc_length(&pp, previous, sj);
+                    previous = sj;
+                    let target = T::cst(speed * horizon.time(j));
                     T::cst(sj) - (length - target) / norm_squared(&g[1]).sqrt()
                 };
                 let delta = s_scalar - T::cst(sj);
@@ -234,43 +235,34 @@ pub fn flat_jets<T: Real, const K: usize>(
     Ok(())
 }
 
-/// Finds `s_j` with `ell(s_j) = speed t_j` in `f64` (stored in the workspace).
-fn solve_arc_length_parameters<T: Real, const K: usize>(
-    spline: &BSpline,
-    points: &[SVector<T, K>],
+/// Finds `s_j` with `ell(s_j) = speed t_j` in `f64`.
+fn solve_arc_length_parameters<const K: usize>(
+    pp: &Piecewise<f64, K>,
     speed: f64,
     horizon: &Horizon,
-    ws: &mut JetWorkspace,
+    s_out: &mut Vec<f64>,
 ) -> Result<(), TimingError> {
-    assert!(K <= 8, "flat outputs beyond 8 are not supported");
-    ws.points.clear();
-    ws.points.extend(points.iter().map(|p| {
-        let mut v = SVector::<f64, 8>::zeros();
-        for d in 0..K {
-            v[d] = p[d].value();
-        }
-        v
-    }));
-    ws.s.clear();
-    ws.s.push(0.0);
-    let mut d = [SVector::<f64, 8>::zeros(); 2];
+    s_out.clear();
+    s_out.push(0.0);
+    let mut d = [SVector::<f64, K>::zeros(); 2];
     let (mut s, mut length) = (0.0, 0.0);
     for j in 1..horizon.samples() {
         let target = speed * horizon.time(j);
         let time = horizon.time(j);
-        curve(spline, &ws.points, s, &mut ws.basis, &mut d);
+        pp.evaluate(s, &mut d);
         let speed_s = d[1].norm();
         if speed_s.is_nan() || speed_s <= 1e-12 {
             return Err(TimingError::ZeroParametricSpeed { time, s });
         }
         let start = s;
         let mut next = s + (target - length) / speed_s;
+        let mut piece = 0.0;
         for _ in 0..50 {
-            let piece = arc_length(spline, &ws.points, start, next, &mut ws.basis);
+            piece = arc_length(pp, start, next);
             let residual = length + piece - target;
-            curve(spline, &ws.points, next, &mut ws.basis, &mut d);
+            pp.evaluate(next, &mut d);
             let slope = d[1].norm();
-            if slope.is_nan() || slope <= 1e-12 {
+            if slope.is_nan() || slope <= 1e-12 || next < start {
                 return Err(TimingError::ZeroParametricSpeed { time, s: next });
             }
             let step = residual / slope;
@@ -279,9 +271,9 @@ fn solve_arc_length_parameters<T: Real, const K: usize>(
                 break;
             }
         }
-        length += arc_length(spline, &ws.points, start, next, &mut ws.basis);
+        length += piece;
         s = next;
-        ws.s.push(s);
+        s_out.push(s);
     }
     Ok(())
 }

@@ -1,0 +1,156 @@
+//! Objective and constraints of Problem 1 at a decision vector, with exact gradients by
+//! forward-mode automatic differentiation (one pass of `W`-wide dual numbers per `W` variables).
+
+use super::decision::Decision;
+use crate::error::Error;
+use crate::gramian::Method;
+use crate::model::FlatSystem;
+use crate::objective::{Spectrum, spectrum, spectrum_with_gradient};
+use crate::problem::Problem;
+use crate::real::{Grad, derivative_of, unit};
+use crate::trajectory::{Sampler, Trajectory};
+use nalgebra::SVector;
+
+/// Evaluates `||G||_mu` of one method and the constraints `g <= 0` of Problem 1, holding the work
+/// memory (create once per solve).
+#[derive(Debug, Clone)]
+pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
+    problem: &'a Problem<M, N, K, NE>,
+    decision: Decision<K>,
+    method: Method,
+    sampler: Sampler,
+    points: Vec<SVector<f64, K>>,
+    trajectory: Trajectory<f64, N, K, NE>,
+    constraints: Vec<f64>,
+}
+
+impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'a, M, N, K, NE> {
+    /// An evaluator of `method`'s objective on `problem`.
+    pub fn new(problem: &'a Problem<M, N, K, NE>, method: Method) -> Self {
+        Self {
+            problem,
+            decision: Decision::new(problem),
+            method,
+            sampler: problem.sampler(),
+            points: Vec::new(),
+            trajectory: Trajectory::new(),
+            constraints: Vec::new(),
+        }
+    }
+
+    /// The decision vector's layout and bounds.
+    pub fn decision(&self) -> &Decision<K> {
+        &self.decision
+    }
+
+    /// The method whose Gramian is the objective.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &'a Problem<M, N, K, NE> {
+        self.problem
+    }
+
+    /// Number of inequality constraints.
+    pub fn constraint_count(&self) -> usize {
+        self.problem.constraint_kinds().len()
+    }
+
+    /// Constraint values of the last evaluation.
+    pub fn constraints(&self) -> &[f64] {
+        &self.constraints
+    }
+
+    /// The trajectory of the last `f64` evaluation.
+    pub fn trajectory(&self) -> &Trajectory<f64, N, K, NE> {
+        &self.trajectory
+    }
+
+    /// All `L` control points of decision vector `x`.
+    pub fn control_points(&self, x: &[f64]) -> Vec<SVector<f64, K>> {
+        let mut out = Vec::new();
+        self.decision.control_points(self.problem, x, &mut out);
+        out
+    }
+
+    /// `||G||_mu` and `lambda_min` at `x`, and the constraint values (see [`Self::constraints`]).
+    pub fn evaluate(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
+        self.decision.control_points(self.problem, x, &mut self.points);
+        self.sampler.sample(&self.problem.model, &self.points, &mut self.trajectory)?;
+        let g = self.problem.gramian(self.method, &self.trajectory)?;
+        let s = spectrum(&g, self.problem.mu)?;
+        self.problem.constraints(&self.trajectory, &mut self.constraints);
+        check_finite(&self.constraints)?;
+        Ok(s)
+    }
+
+    /// Like [`Self::evaluate`], also writing the objective gradient (`n`) and the constraint
+    /// Jacobian (`m x n`, row-major: `jacobian[i * n + j] = d g_i / d x_j`).
+    pub fn evaluate_with_gradient(
+        &mut self,
+        x: &[f64],
+        gradient: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<Spectrum, Error> {
+        let n = x.len();
+        let mut offset = 0;
+        let mut spectrum = None;
+        while offset < n {
+            let remaining = n - offset;
+            let s = match remaining {
+                0..=4 => self.pass::<4>(x, offset, gradient, jacobian)?,
+                5..=8 => self.pass::<8>(x, offset, gradient, jacobian)?,
+                9..=12 => self.pass::<12>(x, offset, gradient, jacobian)?,
+                _ => self.pass::<16>(x, offset, gradient, jacobian)?,
+            };
+            spectrum = Some(s);
+            offset += remaining.min(16);
+        }
+        check_finite(gradient)?;
+        check_finite(jacobian)?;
+        spectrum.ok_or_else(|| Error::Invalid { field: "decision".into(), message: "is empty".into() })
+    }
+
+    /// One forward pass seeding variables `offset..offset + W`.
+    fn pass<const W: usize>(
+        &mut self,
+        x: &[f64],
+        offset: usize,
+        gradient: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<Spectrum, Error> {
+        let n = x.len();
+        let xs: Vec<Grad<W>> =
+            x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))).collect();
+        let mut points = Vec::with_capacity(self.decision.count);
+        self.decision.control_points(self.problem, &xs, &mut points);
+        let mut traj = Trajectory::<Grad<W>, N, K, NE>::new();
+        self.sampler.sample(&self.problem.model, &points, &mut traj)?;
+        let g = self.problem.gramian(self.method, &traj)?;
+        let (s, d) = spectrum_with_gradient(&g, self.problem.mu)?;
+        let seeded = W.min(n - offset);
+        gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
+        let mut cons = Vec::new();
+        self.problem.constraints(&traj, &mut cons);
+        self.constraints.clear();
+        for (i, c) in cons.iter().enumerate() {
+            self.constraints.push(c.re);
+            let dc = derivative_of(c);
+            jacobian[i * n + offset..i * n + offset + seeded].copy_from_slice(&dc.as_slice()[..seeded]);
+        }
+        check_finite(&self.constraints)?;
+        Ok(s)
+    }
+}
+
+fn check_finite(values: &[f64]) -> Result<(), Error> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(Error::Invalid {
+            field: "evaluation".into(),
+            message: format!("entry {i} is not finite ({})", values[i]),
+        }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,113 @@
+//! Problem 1 as an [`Nlp`] and the `plan` entry point.
+
+use super::evaluator::Evaluator;
+use super::solver::{Nlp, NlpSolver, SolveOutcome};
+use super::status::Status;
+use crate::gramian::Method;
+use crate::model::FlatSystem;
+use crate::objective::spectrum;
+use crate::problem::Problem;
+use crate::trajectory::Trajectory;
+
+/// The result of planning one path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOutcome {
+    /// the method whose Gramian was maximised
+    pub method: Method,
+    /// how the solve ended
+    pub status: Status,
+    /// objective evaluations
+    pub iterations: usize,
+    /// wall time of the solve, s
+    pub solve_seconds: f64,
+    /// `||G||_mu` of the method's Gramian at the plan
+    pub objective: f64,
+    /// `lambda_min` of the method's Gramian at the plan
+    pub lambda_min: f64,
+    /// `lambda_min` of the exact (`as`) Gramian at the plan
+    pub lambda_min_as: f64,
+    /// largest constraint violation at the plan (>= 0)
+    pub max_violation: f64,
+    /// the decision vector of the plan
+    pub x: Vec<f64>,
+    /// all `L` control points of the plan
+    pub control_points: Vec<Vec<f64>>,
+    /// all `L` control points of the initial guess
+    pub initial_guess: Vec<Vec<f64>>,
+    /// the solver's last evaluation error, if any
+    pub message: Option<String>,
+}
+
+struct ProblemNlp<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
+    evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Nlp for ProblemNlp<'_, '_, M, N, K, NE> {
+    fn dimension(&self) -> usize {
+        self.evaluator.decision().len()
+    }
+    fn constraint_count(&self) -> usize {
+        self.evaluator.constraint_count()
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let d = self.evaluator.decision();
+        (d.lower.clone(), d.upper.clone())
+    }
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        constraints: &mut [f64],
+        derivatives: Option<(&mut [f64], &mut [f64])>,
+    ) -> Result<f64, String> {
+        let s = match derivatives {
+            Some((g, j)) => self.evaluator.evaluate_with_gradient(x, g, j),
+            None => self.evaluator.evaluate(x),
+        }
+        .map_err(|e| e.to_string())?;
+        constraints.copy_from_slice(self.evaluator.constraints());
+        Ok(s.mu_norm)
+    }
+}
+
+fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {
+    points.iter().map(|p| p.iter().copied().collect()).collect()
+}
+
+/// Maximises `||G_c||_mu` of `method` over the decision vector from `x0` with `solver`.
+pub fn plan<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    method: Method,
+    solver: &dyn NlpSolver,
+    x0: &[f64],
+) -> PlanOutcome
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut evaluator = Evaluator::new(problem, method);
+    let initial_guess = rows(&evaluator.control_points(x0));
+    let outcome: SolveOutcome = solver.solve(&mut ProblemNlp { evaluator: &mut evaluator }, x0);
+    let control_points = rows(&evaluator.control_points(&outcome.x));
+    // spectra at the plan (the exact Gramian too)
+    let (lambda_min, lambda_min_as) = match evaluator.evaluate(&outcome.x) {
+        Ok(s) => {
+            let traj: &Trajectory<f64, N, K, NE> = evaluator.trajectory();
+            let exact = problem.gramian(Method::As, traj).ok().and_then(|g| spectrum(&g, problem.mu).ok());
+            (s.lambda_min, exact.map_or(f64::NAN, |e| e.lambda_min))
+        }
+        Err(_) => (f64::NAN, f64::NAN),
+    };
+    PlanOutcome {
+        method,
+        status: outcome.status,
+        iterations: outcome.evaluations,
+        solve_seconds: outcome.seconds,
+        objective: outcome.objective,
+        lambda_min,
+        lambda_min_as,
+        max_violation: outcome.max_violation,
+        x: outcome.x,
+        control_points,
+        initial_guess,
+        message: outcome.message,
+    }
+}

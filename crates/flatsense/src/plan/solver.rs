@@ -1,0 +1,215 @@
+//! A thin solver interface and its NLopt implementation (SLSQP by default; MMA, CCSAQ and
+//! AUGLAG+SLSQP selectable), so that another backend (a pure-Rust one) can be added.
+
+use super::status::Status;
+use crate::scenario::{Algorithm, SolverConfig};
+use std::cell::RefCell;
+use std::time::Instant;
+
+/// A smooth NLP: maximise `f(x)` subject to `g(x) <= 0` and `lower <= x <= upper`.
+pub trait Nlp {
+    /// Number of variables `n`.
+    fn dimension(&self) -> usize;
+    /// Number of inequality constraints `m`.
+    fn constraint_count(&self) -> usize;
+    /// Variable bounds `(lower, upper)`.
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>);
+    /// Evaluates `f(x)` (returned), `g(x)` into `constraints`, and when asked the gradient of `f`
+    /// (`n`) and the Jacobian of `g` (`m x n` row-major). `Err` when the point cannot be evaluated
+    /// (singular path, non-finite value).
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        constraints: &mut [f64],
+        derivatives: Option<(&mut [f64], &mut [f64])>,
+    ) -> Result<f64, String>;
+}
+
+/// What a solver returns: always a status and the best point it knows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOutcome {
+    /// how the solve ended
+    pub status: Status,
+    /// the best feasible point found (the initial point if nothing better was feasible)
+    pub x: Vec<f64>,
+    /// `f(x)`
+    pub objective: f64,
+    /// largest `max(0, g_i(x))`
+    pub max_violation: f64,
+    /// objective evaluations used
+    pub evaluations: usize,
+    /// wall time, s
+    pub seconds: f64,
+    /// the last evaluation error, if any
+    pub message: Option<String>,
+}
+
+/// A constrained NLP solver.
+pub trait NlpSolver {
+    /// Maximises `nlp` from `x0`.
+    fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome;
+}
+
+/// NLopt (bundled 2.9.1) with the scenario's `[solver]` settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NloptSolver {
+    /// algorithm, tolerances and limits
+    pub settings: SolverConfig,
+}
+
+struct Shared<'a> {
+    nlp: &'a mut dyn Nlp,
+    tolerance: f64,
+    constraints: Vec<f64>,
+    gradient: Vec<f64>,
+    jacobian: Vec<f64>,
+    evaluations: usize,
+    best: Option<(Vec<f64>, f64, f64)>,
+    message: Option<String>,
+    cached_x: Vec<f64>,
+    cached: Option<f64>,
+}
+
+impl Shared<'_> {
+    /// Evaluates at `x` unless it is the cached point; records the best feasible point.
+    fn at(&mut self, x: &[f64]) -> Option<f64> {
+        if self.cached_x.as_slice() == x {
+            return self.cached;
+        }
+        self.cached_x.clear();
+        self.cached_x.extend_from_slice(x);
+        self.evaluations += 1;
+        let result = self.nlp.evaluate(x, &mut self.constraints, Some((&mut self.gradient, &mut self.jacobian)));
+        self.cached = match result {
+            Ok(f) => {
+                let violation = self.constraints.iter().fold(0.0f64, |a, &c| a.max(c));
+                let better = self.best.as_ref().is_none_or(|b| f > b.1);
+                if violation <= self.tolerance && better {
+                    self.best = Some((x.to_vec(), f, violation));
+                }
+                Some(f)
+            }
+            Err(e) => {
+                self.message = Some(e);
+                None
+            }
+        };
+        self.cached
+    }
+}
+
+fn algorithm(a: Algorithm) -> nlopt::Algorithm {
+    match a {
+        Algorithm::Slsqp => nlopt::Algorithm::Slsqp,
+        Algorithm::Mma => nlopt::Algorithm::Mma,
+        Algorithm::Ccsaq => nlopt::Algorithm::Ccsaq,
+        Algorithm::Auglag => nlopt::Algorithm::Auglag,
+    }
+}
+
+impl NlpSolver for NloptSolver {
+    fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
+        let start = Instant::now();
+        let n = nlp.dimension();
+        let m = nlp.constraint_count();
+        let (lower, upper) = nlp.bounds();
+        let tolerance = self.settings.constraint_tolerance.max(1e-12);
+        let shared = RefCell::new(Shared {
+            nlp,
+            tolerance,
+            constraints: vec![0.0; m],
+            gradient: vec![0.0; n],
+            jacobian: vec![0.0; n * m],
+            evaluations: 0,
+            best: None,
+            message: None,
+            cached_x: Vec::new(),
+            cached: None,
+        });
+        // NLopt minimises -f; a point that cannot be evaluated returns +inf, which SLSQP's line
+        // search rejects.
+        let objective = |x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| -> f64 {
+            let mut s = s.borrow_mut();
+            let value = s.at(x);
+            if let Some(g) = grad {
+                match value {
+                    Some(_) => g.iter_mut().zip(&s.gradient).for_each(|(o, v)| *o = -v),
+                    None => g.fill(0.0),
+                }
+            }
+            value.map_or(f64::INFINITY, |f| -f)
+        };
+        let constraint = |out: &mut [f64], x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| {
+            let mut s = s.borrow_mut();
+            let ok = s.at(x).is_some();
+            if ok {
+                out.copy_from_slice(&s.constraints);
+            } else {
+                out.fill(1e10);
+            }
+            if let Some(g) = grad {
+                if ok {
+                    g.copy_from_slice(&s.jacobian);
+                } else {
+                    g.fill(0.0);
+                }
+            }
+        };
+        let mut opt =
+            nlopt::Nlopt::new(algorithm(self.settings.algorithm), n, objective, nlopt::Target::Minimize, &shared);
+        let mut x = x0.to_vec();
+        for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
+            *v = v.clamp(*lo, *hi);
+        }
+        // setting options only fails on invalid arguments, which validated settings exclude
+        let _ = opt.set_lower_bounds(&lower);
+        let _ = opt.set_upper_bounds(&upper);
+        let _ = opt.set_ftol_rel(self.settings.ftol_rel);
+        let _ = opt.set_xtol_rel(self.settings.xtol_rel);
+        let _ = opt.set_maxeval(self.settings.max_iterations.min(u32::MAX as usize) as u32);
+        let _ = opt.set_maxtime(self.settings.max_seconds);
+        if matches!(self.settings.algorithm, Algorithm::Auglag) {
+            let local = nlopt::Nlopt::new(
+                nlopt::Algorithm::Slsqp,
+                n,
+                |_: &[f64], _: Option<&mut [f64]>, _: &mut ()| 0.0,
+                nlopt::Target::Minimize,
+                (),
+            );
+            let _ = opt.set_local_optimizer(local);
+        }
+        let tolerances = vec![tolerance; m];
+        let added = opt.add_inequality_mconstraint(m, constraint, &shared, &tolerances);
+        let result = if added.is_ok() { opt.optimize(&mut x) } else { Err((nlopt::FailState::InvalidArgs, 0.0)) };
+        drop(opt);
+        let mut s = shared.into_inner();
+        // the solver's final point, if feasible and better, else the best feasible point seen
+        s.at(&x);
+        let (status, x, objective, max_violation) = match (result, s.best.take()) {
+            (Ok((state, _)), Some((bx, bf, bv))) => {
+                let status = match state {
+                    nlopt::SuccessState::MaxEvalReached => Status::IterationLimit,
+                    nlopt::SuccessState::MaxTimeReached => Status::TimeLimit,
+                    _ => Status::Converged,
+                };
+                (status, bx, bf, bv)
+            }
+            (Err((nlopt::FailState::RoundoffLimited, _)), Some((bx, bf, bv))) => (Status::Converged, bx, bf, bv),
+            (Err(_), Some((bx, bf, bv))) => (Status::NumericalFailure, bx, bf, bv),
+            (_, None) => {
+                let f = s.cached.unwrap_or(f64::NAN);
+                let v = s.constraints.iter().fold(0.0f64, |a, &c| a.max(c));
+                (Status::Infeasible, x, f, v)
+            }
+        };
+        SolveOutcome {
+            status,
+            x,
+            objective,
+            max_violation,
+            evaluations: s.evaluations,
+            seconds: start.elapsed().as_secs_f64(),
+            message: s.message,
+        }
+    }
+}
