@@ -1,4 +1,115 @@
+//! `flatsense`: the command-line interface of the flatsense library.
+//!
+//! Every subcommand takes the scenario (a built-in name or a TOML path) as its first argument.
+//! Errors print their chain of causes and exit with code 2.
+
+mod commands;
 mod figures;
+mod output;
+mod plan_file;
 mod report;
 
-fn main() {}
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Active sensing for differentially flat robots (AS and AS-FL Constructibility Gramians).
+#[derive(Debug, Parser)]
+#[command(name = "flatsense", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate every Gramian method and the constraints of Problem 1 along a given path.
+    Evaluate {
+        /// scenario: `unicycle`, `quadrotor` or a path to a TOML file
+        scenario: String,
+        /// plan file with `{"control_points": [[x, y], ...]}` (all L control points)
+        #[arg(long)]
+        plan: PathBuf,
+        /// print one JSON object instead of tables
+        #[arg(long)]
+        json: bool,
+    },
+    /// Solve Problem 1 for one method from a random feasible start or a given initial guess.
+    Plan {
+        /// scenario: `unicycle`, `quadrotor` or a path to a TOML file
+        scenario: String,
+        /// as, as-fl, as-fl-brunovsky or as-fl-corrected
+        #[arg(long, default_value = "as-fl")]
+        method: String,
+        /// seed of the random initial guess (default: the scenario's experiment.seed)
+        #[arg(long, conflicts_with = "initial_guess")]
+        seed: Option<u64>,
+        /// plan file used as the initial guess (all L control points)
+        #[arg(long)]
+        initial_guess: Option<PathBuf>,
+        /// write the plan (JSON) here
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// print one JSON object instead of a summary
+        #[arg(long)]
+        json: bool,
+        /// draw the planned path, the initial guess, the markers and the box (SVG)
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+    /// Run the letter's Monte-Carlo experiment (Fig. 1).
+    Experiment(commands::experiment::Args),
+    /// Show or check scenarios.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ScenarioAction {
+    /// Print the fully resolved scenario (defaults filled in) as TOML.
+    Show {
+        /// scenario: `unicycle`, `quadrotor` or a path to a TOML file
+        scenario: String,
+    },
+    /// Validate a scenario file.
+    Check {
+        /// scenario: `unicycle`, `quadrotor` or a path to a TOML file
+        scenario: String,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Evaluate { scenario, plan, json } => commands::evaluate::run(&scenario, &plan, json),
+        Command::Plan { scenario, method, seed, initial_guess, out, json, svg } => commands::plan::run(
+            &scenario,
+            &method,
+            seed,
+            initial_guess.as_deref(),
+            out.as_deref(),
+            json,
+            svg.as_deref(),
+        ),
+        Command::Experiment(args) => commands::experiment::run(args),
+        Command::Scenario { action } => match action {
+            ScenarioAction::Show { scenario } => commands::scenario::show(&scenario),
+            ScenarioAction::Check { scenario } => commands::scenario::check(&scenario),
+        },
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(2)
+        }
+    }
+}

@@ -8,7 +8,7 @@ use crate::gramian::sensitivity::{as_gramian, dynamics_pattern};
 use crate::gramian::{GramianError, Information, Method};
 use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use crate::objective::spectrum;
-use crate::scenario::{RobotConfig, Scenario, TimingConfig};
+use crate::scenario::{RandomConfig, RobotConfig, Scenario, SolverConfig, TimingConfig};
 use crate::sensor::RangeSensor;
 use crate::spline::BSpline;
 use crate::timing::{Horizon, TimingLaw};
@@ -67,6 +67,10 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
     pub extended_names: &'static [&'static str],
     /// possibly non-zero entries of `A = df/dq`
     pub pattern: Vec<(usize, usize)>,
+    /// the scenario's `[solver]` settings
+    pub solver: SolverConfig,
+    /// the scenario's `[random]` settings
+    pub random: RandomConfig,
 }
 
 /// A [`Problem`] for the robot chosen at run time.
@@ -169,6 +173,8 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             input_names: scenario.robot.input_names(),
             extended_names: scenario.robot.extended_names(),
             pattern,
+            solver: scenario.solver.clone(),
+            random: scenario.random.clone(),
             model,
         })
     }

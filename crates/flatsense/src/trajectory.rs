@@ -125,7 +125,16 @@ impl Sampler {
                 }
             }
             let v = jet[r];
-            let qe = model.eta_to_extended(&eta);
+            let mut qe = model.eta_to_extended(&eta);
+            // angles continuous along the path (atan2 jumps by 2 pi; derivatives are unaffected)
+            if let Some(previous) = out.extended_state.last() {
+                for &c in model.angle_components() {
+                    let turns = ((previous[c].value() - qe[c].value()) / std::f64::consts::TAU).round();
+                    if turns != 0.0 {
+                        qe[c] += T::cst(turns * std::f64::consts::TAU);
+                    }
+                }
+            }
             let margin = model.singularity_margin(&qe);
             if margin.value().is_nan() || margin.value() <= 1e-12 {
                 return Err(TrajectoryError::Singular { sample: j, time, value: margin.value() });

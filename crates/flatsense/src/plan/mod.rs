@@ -9,6 +9,6 @@ pub mod status;
 
 pub use decision::Decision;
 pub use evaluator::Evaluator;
-pub use planner::{PlanOutcome, plan};
+pub use planner::{InitialGuess, PlanOutcome, plan};
 pub use solver::{NloptSolver, Nlp, NlpSolver, SolveOutcome};
 pub use status::Status;

@@ -1,13 +1,19 @@
 //! Problem 1 as an [`Nlp`] and the `plan` entry point.
 
+use super::decision::Decision;
 use super::evaluator::Evaluator;
+use super::random::{path_rng, random_feasible};
+use super::solver::NloptSolver;
 use super::solver::{Nlp, NlpSolver, SolveOutcome};
 use super::status::Status;
+use crate::error::Error;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
+use crate::problem::AnyProblem;
 use crate::problem::Problem;
 use crate::trajectory::Trajectory;
+use crate::with_problem;
 
 /// The result of planning one path.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,5 +115,46 @@ where
         control_points,
         initial_guess,
         message: outcome.message,
+    }
+}
+
+/// Where the solver starts.
+#[derive(Debug, Clone, Copy)]
+pub enum InitialGuess<'a> {
+    /// a random feasible path drawn with `path_rng(seed, index)`
+    Random {
+        /// master seed
+        seed: u64,
+        /// path index (stream)
+        index: u64,
+    },
+    /// all `L` control points of a plan (the pinned ones must agree with the start)
+    Points(&'a [Vec<f64>]),
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+    /// The decision vector of an initial guess.
+    pub fn initial_decision(&self, guess: InitialGuess<'_>) -> Result<Vec<f64>, Error> {
+        let decision = Decision::new(self);
+        match guess {
+            InitialGuess::Random { seed, index } => {
+                random_feasible(self, &decision, &self.random, &mut path_rng(seed, index))
+            }
+            InitialGuess::Points(points) => decision.from_control_points(self, &self.control_points(points)?),
+        }
+    }
+
+    /// Plans with the scenario's NLopt settings from `guess`.
+    pub fn plan(&self, method: Method, guess: InitialGuess<'_>) -> Result<PlanOutcome, Error> {
+        let x0 = self.initial_decision(guess)?;
+        let solver = NloptSolver { settings: self.solver.clone() };
+        Ok(plan(self, method, &solver, &x0))
+    }
+}
+
+impl AnyProblem {
+    /// Plans with the scenario's NLopt settings from `guess` (see [`Problem::plan`]).
+    pub fn plan(&self, method: Method, guess: InitialGuess<'_>) -> Result<PlanOutcome, Error> {
+        with_problem!(self, |p| p.plan(method, guess))
     }
 }

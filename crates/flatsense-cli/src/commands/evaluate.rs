@@ -1,0 +1,60 @@
+//! `flatsense evaluate <scenario> --plan <plan.json> [--json]`.
+
+use super::{load, num};
+use crate::plan_file::read_control_points;
+use anyhow::Result;
+use flatsense::problem::Evaluation;
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// The `--json` object of `evaluate`.
+pub fn evaluation_json(e: &Evaluation) -> Value {
+    let methods: serde_json::Map<String, Value> = e
+        .methods
+        .iter()
+        .map(|(m, v)| {
+            (m.name().to_string(), json!({"gramian": v.gramian, "lambda_min": v.lambda_min, "mu_norm": v.mu_norm}))
+        })
+        .collect();
+    json!({
+        "methods": methods,
+        "feasible": e.feasible,
+        "max_violation": e.max_violation,
+        "worst_constraint": e.worst_constraint,
+        "path_length": e.path_length,
+        "initial_state": e.initial_state,
+        "final_state": e.final_state,
+    })
+}
+
+/// Runs the subcommand.
+pub fn run(scenario: &str, plan: &Path, json: bool) -> Result<()> {
+    let (_, problem) = load(scenario)?;
+    let points = read_control_points(plan)?;
+    let e = problem.evaluate(&points)?;
+    if json {
+        crate::outln!("{}", serde_json::to_string(&evaluation_json(&e))?);
+        return Ok(());
+    }
+    crate::outln!("{:<18} {:>14} {:>14}", "method", "lambda_min", "mu_norm");
+    for (m, v) in &e.methods {
+        crate::outln!("{:<18} {:>14} {:>14}", m.name(), num(v.lambda_min), num(v.mu_norm));
+    }
+    crate::outln!();
+    crate::outln!("feasible        {}", e.feasible);
+    crate::outln!(
+        "max_violation   {}{}",
+        num(e.max_violation),
+        if e.worst_constraint.is_empty() { String::new() } else { format!(" ({})", e.worst_constraint) }
+    );
+    crate::outln!("path_length     {} m", num(e.path_length));
+    crate::outln!("initial_state   [{}]", e.initial_state.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "));
+    crate::outln!("final_state     [{}]", e.final_state.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "));
+    for (m, v) in &e.methods {
+        crate::outln!("\n{} Gramian G_c(-inf, t_f):", m.name());
+        for row in &v.gramian {
+            crate::outln!("  {}", row.iter().map(|x| format!("{:>12}", num(*x))).collect::<Vec<_>>().join(" "));
+        }
+    }
+    Ok(())
+}

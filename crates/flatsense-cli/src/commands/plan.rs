@@ -1,0 +1,93 @@
+//! `flatsense plan <scenario> --method <m> [--seed S | --initial-guess plan.json] [--out plan.json]
+//! [--json] [--svg path.svg]`.
+
+use super::{load, num};
+use crate::figures::plan_figure;
+use crate::plan_file::read_control_points;
+use crate::report::write_atomic;
+use anyhow::{Context, Result};
+use flatsense::gramian::Method;
+use flatsense::plan::{InitialGuess, PlanOutcome};
+use flatsense::problem::AnyProblem;
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// The plan object (written file and `--json` stdout).
+pub fn plan_json(o: &PlanOutcome) -> Value {
+    json!({
+        "method": o.method.name(),
+        "status": o.status.name(),
+        "iterations": o.iterations,
+        "solve_seconds": o.solve_seconds,
+        "objective": o.objective,
+        "lambda_min": o.lambda_min,
+        "lambda_min_as": o.lambda_min_as,
+        "max_violation": o.max_violation,
+        "control_points": o.control_points,
+        "initial_guess": o.initial_guess,
+    })
+}
+
+/// Sampled positions of a path given by its control points.
+pub fn positions(problem: &AnyProblem, points: &[Vec<f64>]) -> Vec<[f64; 2]> {
+    problem.evaluate(points).map(|e| e.positions).unwrap_or_default()
+}
+
+/// Runs the subcommand.
+pub fn run(
+    scenario: &str,
+    method: &str,
+    seed: Option<u64>,
+    initial_guess: Option<&Path>,
+    out: Option<&Path>,
+    json: bool,
+    svg: Option<&Path>,
+) -> Result<()> {
+    let (s, problem) = load(scenario)?;
+    let method: Method = method.parse().context("--method")?;
+    let guess_points;
+    let guess = match initial_guess {
+        Some(path) => {
+            guess_points = read_control_points(path)?;
+            InitialGuess::Points(&guess_points)
+        }
+        None => InitialGuess::Random { seed: seed.unwrap_or(s.experiment.seed), index: 0 },
+    };
+    let outcome = problem.plan(method, guess).context("initial guess")?;
+    let value = plan_json(&outcome);
+    if let Some(path) = out {
+        write_atomic(path, format!("{}\n", serde_json::to_string_pretty(&value)?).as_bytes())?;
+    }
+    if let Some(path) = svg {
+        let bounds = box_of(&s);
+        plan_figure(
+            &positions(&problem, &outcome.control_points),
+            &positions(&problem, &outcome.initial_guess),
+            &s.sensor.markers,
+            bounds,
+            path,
+        )?;
+    }
+    if json {
+        crate::outln!("{}", serde_json::to_string(&value)?);
+    } else {
+        crate::outln!("method          {}", outcome.method);
+        crate::outln!("status          {}", outcome.status);
+        crate::outln!("iterations      {}", outcome.iterations);
+        crate::outln!("solve_seconds   {}", num(outcome.solve_seconds));
+        crate::outln!("objective       {}  (mu-norm of the {} Gramian)", num(outcome.objective), outcome.method);
+        crate::outln!("lambda_min      {}", num(outcome.lambda_min));
+        crate::outln!("lambda_min_as   {}  (exact Gramian)", num(outcome.lambda_min_as));
+        crate::outln!("max_violation   {}", num(outcome.max_violation));
+        if let Some(m) = &outcome.message {
+            crate::outln!("note            {m}");
+        }
+    }
+    Ok(())
+}
+
+/// The state box of `(x, y)` for figures (`[0, 15]` where unbounded).
+pub fn box_of(s: &flatsense::scenario::Scenario) -> ([f64; 2], [f64; 2]) {
+    let get = |name: &str| s.bounds.state.get(name).copied().unwrap_or([0.0, 15.0]);
+    (get("x"), get("y"))
+}

@@ -1,0 +1,23 @@
+//! `flatsense scenario show|check`.
+
+use super::load;
+use anyhow::Result;
+
+/// Prints the fully resolved scenario.
+pub fn show(scenario: &str) -> Result<()> {
+    let (s, _) = load(scenario)?;
+    crate::outln!("{}", s.resolved().to_toml_string().trim_end());
+    Ok(())
+}
+
+/// Validates a scenario and says so.
+pub fn check(scenario: &str) -> Result<()> {
+    let (s, _) = load(scenario)?;
+    crate::outln!(
+        "{scenario}: valid ({} robot, {} control points, {} samples)",
+        s.robot.kind(),
+        s.spline.control_points,
+        s.steps()
+    );
+    Ok(())
+}
