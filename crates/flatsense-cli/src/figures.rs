@@ -4,7 +4,6 @@
 //! Every figure is drawn once per backend: SVG into a string (written atomically), PNG at twice
 //! the SVG's pixel size (`PNG_SCALE`) through a temporary `<stem>.tmp.png` renamed into place,
 //! since plotters encodes PNG only to a file and re-exports no encoder.
-#![allow(dead_code)] // until `experiment` uses every figure
 
 use std::fs;
 use std::path::Path;

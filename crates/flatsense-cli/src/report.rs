@@ -1,6 +1,5 @@
 //! Reports of an experiment: GitHub-markdown tables, a self-contained HTML page with the figures
 //! inlined, and atomic file writes.
-#![allow(dead_code)] // until `experiment` writes the report
 
 use std::fmt::Write as _;
 use std::fs;

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod estimate;
 pub mod experiment;
 pub mod gramian;
 pub mod linalg;

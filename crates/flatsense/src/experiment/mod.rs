@@ -1,3 +1,8 @@
-//! Experiments of the letter's Sec. IV (Fig. 1): summary statistics of the Monte Carlo runs.
+//! Experiments of the letter's Sec. IV (Fig. 1): the Monte-Carlo study and its statistics.
 
+pub mod monte_carlo;
 pub mod stats;
+pub mod summary;
+
+pub use monte_carlo::{EstimatorMetrics, ExperimentSettings, MethodResult, PathMethod, PathResult, run_rng};
+pub use summary::{Comparison, Metric, Reading, Summary, summarize};

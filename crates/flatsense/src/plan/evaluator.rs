@@ -10,6 +10,7 @@ use crate::problem::Problem;
 use crate::real::{Grad, derivative_of, unit};
 use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::SVector;
+use std::any::Any;
 
 /// Evaluates `||G||_mu` of one method and the constraints `g <= 0` of Problem 1, holding the work
 /// memory (create once per solve).
@@ -22,6 +23,36 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     points: Vec<SVector<f64, K>>,
     trajectory: Trajectory<f64, N, K, NE>,
     constraints: Vec<f64>,
+    passes: PassBuffers<N, K, NE>,
+}
+
+/// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
+#[derive(Debug, Clone, Default)]
+struct PassBuffers<const N: usize, const K: usize, const NE: usize> {
+    w4: PassBuffer<4, N, K, NE>,
+    w8: PassBuffer<8, N, K, NE>,
+    w12: PassBuffer<12, N, K, NE>,
+    w16: PassBuffer<16, N, K, NE>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct PassBuffer<const W: usize, const N: usize, const K: usize, const NE: usize> {
+    x: Vec<Grad<W>>,
+    points: Vec<SVector<Grad<W>, K>>,
+    trajectory: Trajectory<Grad<W>, N, K, NE>,
+    constraints: Vec<Grad<W>>,
+}
+
+impl<const N: usize, const K: usize, const NE: usize> PassBuffers<N, K, NE> {
+    fn get<const W: usize>(&mut self) -> &mut PassBuffer<W, N, K, NE> {
+        let any: &mut dyn Any = match W {
+            4 => &mut self.w4,
+            8 => &mut self.w8,
+            12 => &mut self.w12,
+            _ => &mut self.w16,
+        };
+        any.downcast_mut().expect("pass widths are 4, 8, 12 or 16")
+    }
 }
 
 impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'a, M, N, K, NE> {
@@ -35,6 +66,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             points: Vec::new(),
             trajectory: Trajectory::new(),
             constraints: Vec::new(),
+            passes: PassBuffers::default(),
         }
     }
 
@@ -122,20 +154,18 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         jacobian: &mut [f64],
     ) -> Result<Spectrum, Error> {
         let n = x.len();
-        let xs: Vec<Grad<W>> =
-            x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))).collect();
-        let mut points = Vec::with_capacity(self.decision.count);
-        self.decision.control_points(self.problem, &xs, &mut points);
-        let mut traj = Trajectory::<Grad<W>, N, K, NE>::new();
-        self.sampler.sample(&self.problem.model, &points, &mut traj)?;
-        let g = self.problem.gramian(self.method, &traj)?;
+        let buf = self.passes.get::<W>();
+        buf.x.clear();
+        buf.x.extend(x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))));
+        self.decision.control_points(self.problem, &buf.x, &mut buf.points);
+        self.sampler.sample(&self.problem.model, &buf.points, &mut buf.trajectory)?;
+        let g = self.problem.gramian(self.method, &buf.trajectory)?;
         let (s, d) = spectrum_with_gradient(&g, self.problem.mu)?;
         let seeded = W.min(n - offset);
         gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
-        let mut cons = Vec::new();
-        self.problem.constraints(&traj, &mut cons);
+        self.problem.constraints(&buf.trajectory, &mut buf.constraints);
         self.constraints.clear();
-        for (i, c) in cons.iter().enumerate() {
+        for (i, c) in buf.constraints.iter().enumerate() {
             self.constraints.push(c.re);
             let dc = derivative_of(c);
             jacobian[i * n + offset..i * n + offset + seeded].copy_from_slice(&dc.as_slice()[..seeded]);

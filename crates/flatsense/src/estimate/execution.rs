@@ -1,0 +1,243 @@
+//! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
+//! at `q0` and receives the planned physical inputs open-loop (no process noise), ranges are
+//! measured at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (`ekf` or `flat_ekf`) runs over
+//! them from `q_hat0 ~ N(q0, P0)`.
+//!
+//! Truth and predictions share one integrator, [`rk4_step`]: classical RK4 with step `dT` and the
+//! input at the step's start, middle and end (half-step samples `2i`, `2i + 1`, `2i + 2`).
+
+use super::ekf::{Ekf, EstimateError, Estimator, EstimatorKind, state_error};
+use super::flat_ekf::FlatEkf;
+use crate::Real;
+use crate::model::FlatSystem;
+use crate::problem::Problem;
+use crate::sensor::RangeSensor;
+use crate::trajectory::Trajectory;
+use nalgebra::{DMatrix, DVector, SMatrix, SVector, SymmetricEigen};
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+
+/// One RK4 step of `q' = f(q, u)` over `dt` seconds with the input `u0` at the start, `u_mid` at
+/// the middle and `u1` at the end of the step. Generic over the scalar, so that dual numbers give
+/// the exact Jacobian of the step (the EKF's `F`).
+pub fn rk4_step<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    q: &SVector<T, N>,
+    u0: &SVector<T, K>,
+    u_mid: &SVector<T, K>,
+    u1: &SVector<T, K>,
+    dt: f64,
+) -> SVector<T, N>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let half = T::cst(0.5 * dt);
+    let k1 = model.dynamics(q, u0);
+    let k2 = model.dynamics(&(q + k1 * half), u_mid);
+    let k3 = model.dynamics(&(q + k2 * half), u_mid);
+    let k4 = model.dynamics(&(q + k3 * T::cst(dt)), u1);
+    q + (k1 + (k2 + k3) * T::cst(2.0) + k4) * T::cst(dt / 6.0)
+}
+
+/// The true states at `t_0 .. t_N`: from `traj.state[0]` (the plan's `q(t0) = q0`), the planned
+/// physical inputs `traj.input` applied open-loop, integrated by [`rk4_step`] with step `dT`.
+pub fn execute<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> Vec<SVector<f64, N>>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let steps = traj.horizon.steps.min(traj.len().saturating_sub(1) / 2);
+    let dt = traj.horizon.step;
+    let mut truth = Vec::with_capacity(steps + 1);
+    let Some(&q0) = traj.state.first() else {
+        return truth;
+    };
+    truth.push(q0);
+    let mut q = q0;
+    for i in 0..steps {
+        q = rk4_step(model, &q, &traj.input[2 * i], &traj.input[2 * i + 1], &traj.input[2 * i + 2], dt);
+        truth.push(q);
+    }
+    truth
+}
+
+/// Noisy ranges `z_i = h(q_i) + w_i`, `w_i ~ N(0, R)` (`R` = the sensor's per-sample covariance,
+/// m^2), at `t_1 .. t_N`: one vector per state of `truth` after the first. `w_i = L n_i` with `L`
+/// the Cholesky factor of `R` and `n_i` standard normal draws of `rng` (deterministic given it).
+pub fn measurements<R, const N: usize>(
+    sensor: &RangeSensor,
+    truth: &[SVector<f64, N>],
+    rng: &mut R,
+) -> Result<Vec<DVector<f64>>, EstimateError>
+where
+    R: Rng + ?Sized,
+{
+    let factor = sensor
+        .covariance()
+        .clone()
+        .cholesky()
+        .ok_or(EstimateError::NotPositiveDefinite { name: "sensor.noise_covariance", step: 0 })?
+        .l();
+    let p = sensor.len();
+    Ok(truth
+        .iter()
+        .skip(1)
+        .map(|q| {
+            let noise = DVector::<f64>::from_fn(p, |_, _| rng.sample(StandardNormal));
+            sensor.measure(&SVector::from([q[0], q[1]])) + &factor * noise
+        })
+        .collect())
+}
+
+/// The outcome of one estimator run at `t_f` (DESIGN.md section 7 metrics).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterRun<const N: usize> {
+    /// `q(t_f) - q_hat(t_f)`, angles wrapped to `(-pi, pi]` (state units)
+    pub final_error: SVector<f64, N>,
+    /// `RMS(e_f)`: root mean square over the `n` components of the final error (mixed units, as in
+    /// the letter)
+    pub rms_final: f64,
+    /// root mean square over the position components `(x, y)` of the final error, m
+    pub rms_position_final: f64,
+    /// `lambda_min(P^-1(t_f))` of the estimator's covariance of `q`
+    pub lambda_min_info: f64,
+    /// normalised estimation error squared `e_f^T P^-1(t_f) e_f` (no unit; `~ chi^2_n` for a
+    /// consistent filter)
+    pub nees_final: f64,
+}
+
+/// The metrics of `estimator` against the true final state.
+pub fn summarize<M, E, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    truth_final: &SVector<f64, N>,
+    estimator: &E,
+) -> Result<FilterRun<N>, EstimateError>
+where
+    M: FlatSystem<N, K, NE>,
+    E: Estimator<N>,
+{
+    let non_finite = |quantity| EstimateError::NonFinite { filter: estimator.kind(), quantity, step: estimator.step() };
+    let info = estimator.information()?;
+    let e = state_error(model, truth_final, &estimator.q_hat());
+    if e.iter().any(|x| !x.is_finite()) {
+        return Err(non_finite("final error"));
+    }
+    // dynamic storage: nalgebra's eigen-decomposition of a generic `SMatrix<N, N>` needs typenum
+    let lambda_min_info = SymmetricEigen::new(DMatrix::from_fn(N, N, |i, j| info[(i, j)])).eigenvalues.min();
+    let nees_final = (e.transpose() * info * e)[(0, 0)];
+    if !lambda_min_info.is_finite() || !nees_final.is_finite() {
+        return Err(non_finite("information"));
+    }
+    let rms_final = (e.norm_squared() / N as f64).sqrt();
+    let rms_position_final = ((e[0] * e[0] + e[1] * e[1]) / 2.0).sqrt();
+    Ok(FilterRun { final_error: e, rms_final, rms_position_final, lambda_min_info, nees_final })
+}
+
+/// Checks the lengths of the trajectory and the measurements against the horizon and the sensor.
+fn check_inputs<const N: usize, const K: usize, const NE: usize>(
+    sensor: &RangeSensor,
+    traj: &Trajectory<f64, N, K, NE>,
+    measurements: &[DVector<f64>],
+) -> Result<(), EstimateError> {
+    let steps = traj.horizon.steps;
+    let dimension = |what, expected, found| EstimateError::Dimension { what, expected, found };
+    if traj.len() != 2 * steps + 1 {
+        return Err(dimension("trajectory samples", 2 * steps + 1, traj.len()));
+    }
+    if measurements.len() != steps {
+        return Err(dimension("measurements", steps, measurements.len()));
+    }
+    if let Some(z) = measurements.iter().find(|z| z.len() != sensor.len()) {
+        return Err(dimension("ranges per measurement", sensor.len(), z.len()));
+    }
+    Ok(())
+}
+
+/// Inverts a symmetric positive definite matrix (`None` otherwise).
+pub(crate) fn spd_inverse<const D: usize>(m: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    if m.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let inv = m.cholesky()?.inverse();
+    Some((inv + inv.transpose()) * 0.5)
+}
+
+/// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = problem.info.prior^-1`:
+/// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
+pub fn run_ekf<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+    measurements: &[DVector<f64>],
+    q_hat0: &SVector<f64, N>,
+) -> Result<Ekf<N>, EstimateError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    check_inputs(&problem.info.sensor, traj, measurements)?;
+    let p0 = spd_inverse(&problem.info.prior).ok_or(EstimateError::NotPositiveDefinite { name: "P0", step: 0 })?;
+    let mut ekf = Ekf::new(*q_hat0, p0);
+    let dt = traj.horizon.step;
+    for (i, z) in measurements.iter().enumerate() {
+        let u = &traj.input;
+        ekf.predict(&problem.model, &u[2 * i], &u[2 * i + 1], &u[2 * i + 2], dt)?;
+        ekf.update(&problem.info.sensor, z)?;
+    }
+    Ok(ekf)
+}
+
+/// Runs the `flat_ekf` over `t_1 .. t_N` from `q_hat0`, completed by the planned extended states
+/// at `t0` (`traj.extended_state[0][N..]`), with covariance `blkdiag(P0, extra variances) =
+/// problem.info.extended_prior^-1`: predict with the planned extended inputs, update with
+/// `measurements[i]` at `t_{i+1}`.
+pub fn run_flat_ekf<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+    measurements: &[DVector<f64>],
+    q_hat0: &SVector<f64, N>,
+) -> Result<FlatEkf<N, K, NE>, EstimateError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    check_inputs(&problem.info.sensor, traj, measurements)?;
+    let p_qe0 = spd_inverse(&problem.info.extended_prior)
+        .ok_or(EstimateError::NotPositiveDefinite { name: "blkdiag(P0, extra variances)", step: 0 })?;
+    let mut qe0 = traj.extended_state[0];
+    qe0.fixed_rows_mut::<N>(0).copy_from(q_hat0);
+    let mut filter = FlatEkf::new(&problem.model, &qe0, &p_qe0)?;
+    let dt = traj.horizon.step;
+    for (i, z) in measurements.iter().enumerate() {
+        let ue = &traj.extended_input;
+        filter.predict(&problem.model, &ue[2 * i], &ue[2 * i + 1], &ue[2 * i + 2], dt)?;
+        filter.update(&problem.model, &problem.info.sensor, z)?;
+    }
+    Ok(filter)
+}
+
+/// Runs the estimator `kind` over the executed plan (`truth` from [`execute`], `measurements`
+/// from [`measurements`]) from the initial estimate `q_hat0`, and returns its metrics at `t_f`.
+pub fn run_estimator<M, const N: usize, const K: usize, const NE: usize>(
+    kind: EstimatorKind,
+    problem: &Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+    truth: &[SVector<f64, N>],
+    measurements: &[DVector<f64>],
+    q_hat0: &SVector<f64, N>,
+) -> Result<FilterRun<N>, EstimateError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    check_inputs(&problem.info.sensor, traj, measurements)?;
+    let steps = traj.horizon.steps;
+    let Some(truth_final) = truth.get(steps).filter(|_| truth.len() == steps + 1) else {
+        return Err(EstimateError::Dimension { what: "true states", expected: steps + 1, found: truth.len() });
+    };
+    match kind {
+        EstimatorKind::Ekf => summarize(&problem.model, truth_final, &run_ekf(problem, traj, measurements, q_hat0)?),
+        EstimatorKind::FlatEkf => {
+            summarize(&problem.model, truth_final, &run_flat_ekf(problem, traj, measurements, q_hat0)?)
+        }
+    }
+}

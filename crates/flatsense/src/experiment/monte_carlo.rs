@@ -1,0 +1,259 @@
+//! The letter's Monte-Carlo experiment (Sec. IV, Fig. 1; DESIGN.md sections 7 and 9).
+//!
+//! For each path index `i`: a random feasible path (the `random` baseline and the initial guess),
+//! then one plan per requested method from that guess; every path is executed open-loop on the
+//! true system from `q0` and estimated `runs` times by both filters, with common random numbers
+//! across methods (the same initial-estimate and measurement-noise draws for every method of path
+//! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
+//! do not depend on the number of threads.
+
+use crate::estimate::{EstimatorKind, execute, measurements, run_estimator};
+use crate::experiment::stats::median;
+use crate::gramian::Method;
+use crate::model::FlatSystem;
+use crate::objective::spectrum;
+use crate::plan::{Decision, InitialGuess, NloptSolver, Status, plan};
+use crate::problem::Problem;
+use crate::trajectory::Trajectory;
+use nalgebra::SVector;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use std::collections::BTreeMap;
+
+/// A method of the experiment: the random baseline or a plan of one Gramian method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PathMethod {
+    /// the random feasible path (also every plan's initial guess)
+    Random,
+    /// a plan maximising the mu-norm of this method's Gramian
+    Plan(Method),
+}
+
+impl PathMethod {
+    /// The name in JSON and tables (`random`, `as`, `as-fl`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            PathMethod::Random => "random",
+            PathMethod::Plan(m) => m.name(),
+        }
+    }
+
+    /// Parses a name of [`crate::scenario::METHOD_NAMES`].
+    pub fn parse(name: &str) -> Option<Self> {
+        if name == "random" { Some(PathMethod::Random) } else { name.parse().ok().map(PathMethod::Plan) }
+    }
+
+    /// The estimator the letter pairs with this method: `flat_ekf` for AS-FL paths, `ekf` otherwise.
+    pub fn letter_estimator(self) -> EstimatorKind {
+        match self {
+            PathMethod::Plan(Method::AsFl | Method::AsFlBrunovsky | Method::AsFlCorrected) => EstimatorKind::FlatEkf,
+            _ => EstimatorKind::Ekf,
+        }
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExperimentSettings {
+    /// number of paths
+    pub paths: usize,
+    /// estimator runs per path
+    pub runs: usize,
+    /// master seed
+    pub seed: u64,
+    /// methods (the random baseline is always computed: it is the initial guess)
+    pub methods: Vec<PathMethod>,
+}
+
+/// Metrics of one estimator on one path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorMetrics {
+    /// `RMS(e_f)` of the first run (the first that succeeded)
+    pub rms_final: f64,
+    /// median of `RMS(e_f)` over the runs
+    pub rms_final_median: f64,
+    /// RMS of the final position error of the first run, m
+    pub rms_position_final: f64,
+    /// `lambda_min(P^-1(t_f))` of the first run
+    pub lambda_min_info: f64,
+    /// runs whose filter failed (left out of the medians)
+    pub failed_runs: usize,
+}
+
+/// One method on one path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodResult {
+    /// all `L` control points
+    pub control_points: Vec<Vec<f64>>,
+    /// solver status (`initial` for the random baseline)
+    pub status: Status,
+    /// objective evaluations
+    pub iterations: usize,
+    /// solve wall time, s (0 for the random baseline)
+    pub solve_seconds: f64,
+    /// `||G||_mu` of the method's Gramian (the `as` Gramian for the random baseline)
+    pub objective: f64,
+    /// `lambda_min` of the exact (`as`) Gramian of the path
+    pub lambda_min_gramian: f64,
+    /// metrics of each estimator (`None` when every run of it failed)
+    pub estimators: BTreeMap<EstimatorKind, Option<EstimatorMetrics>>,
+    /// the first error met, if any
+    pub message: Option<String>,
+}
+
+/// One path index: every method's path and metrics, or why the path could not be drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathResult {
+    /// path index
+    pub index: usize,
+    /// per method
+    pub methods: BTreeMap<PathMethod, MethodResult>,
+    /// set when no random feasible path could be drawn (then `methods` is empty)
+    pub error: Option<String>,
+}
+
+/// The RNG of estimator run `run` of path `index`: the same for every method (common random
+/// numbers), independent of the thread.
+pub fn run_rng(seed: u64, index: usize, run: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6a09_e667_f3bc_c908);
+    rng.set_stream(((index as u64) << 24) | run as u64);
+    rng
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+    /// Runs path `index` of the experiment.
+    pub fn experiment_path(&self, settings: &ExperimentSettings, index: usize) -> PathResult {
+        let decision = Decision::new(self);
+        let x0 = match self.initial_decision(InitialGuess::Random { seed: settings.seed, index: index as u64 }) {
+            Ok(x) => x,
+            Err(e) => return PathResult { index, methods: BTreeMap::new(), error: Some(e.to_string()) },
+        };
+        let solver = NloptSolver { settings: self.solver.clone() };
+        let mut methods = BTreeMap::new();
+        let mut wanted = settings.methods.clone();
+        if !wanted.contains(&PathMethod::Random) {
+            wanted.insert(0, PathMethod::Random);
+        }
+        for method in wanted {
+            let (points, status, iterations, solve_seconds, objective, message) = match method {
+                PathMethod::Random => {
+                    let mut pts = Vec::new();
+                    decision.control_points(self, &x0, &mut pts);
+                    let rows: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
+                    (rows, Status::Initial, 0, 0.0, f64::NAN, None)
+                }
+                PathMethod::Plan(m) => {
+                    let o = plan(self, m, &solver, &x0);
+                    (o.control_points, o.status, o.iterations, o.solve_seconds, o.objective, o.message)
+                }
+            };
+            let result =
+                self.measure_path(settings, index, points, status, iterations, solve_seconds, objective, message);
+            if settings.methods.contains(&method) {
+                methods.insert(method, result);
+            }
+        }
+        PathResult { index, methods, error: None }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn measure_path(
+        &self,
+        settings: &ExperimentSettings,
+        index: usize,
+        points: Vec<Vec<f64>>,
+        status: Status,
+        iterations: usize,
+        solve_seconds: f64,
+        objective: f64,
+        mut message: Option<String>,
+    ) -> MethodResult {
+        let mut traj = Trajectory::<f64, N, K, NE>::new();
+        let mut estimators = BTreeMap::new();
+        let mut lambda_min_gramian = f64::NAN;
+        let mut objective = objective;
+        let sampled = self
+            .control_points(&points)
+            .and_then(|p| self.sampler().sample(&self.model, &p, &mut traj).map_err(Into::into));
+        match sampled {
+            Err(e) => {
+                message.get_or_insert(e.to_string());
+            }
+            Ok(()) => {
+                match self
+                    .gramian(Method::As, &traj)
+                    .map_err(crate::Error::from)
+                    .and_then(|g| Ok(spectrum(&g, self.mu)?))
+                {
+                    Ok(s) => {
+                        lambda_min_gramian = s.lambda_min;
+                        if status == Status::Initial {
+                            objective = s.mu_norm;
+                        }
+                    }
+                    Err(e) => {
+                        message.get_or_insert(e.to_string());
+                    }
+                }
+                let truth = execute(&self.model, &traj);
+                for kind in EstimatorKind::ALL {
+                    let m = self.estimate_runs(settings, index, kind, &traj, &truth, &mut message);
+                    estimators.insert(kind, m);
+                }
+            }
+        }
+        MethodResult {
+            control_points: points,
+            status,
+            iterations,
+            solve_seconds,
+            objective,
+            lambda_min_gramian,
+            estimators,
+            message,
+        }
+    }
+
+    fn estimate_runs(
+        &self,
+        settings: &ExperimentSettings,
+        index: usize,
+        kind: EstimatorKind,
+        traj: &Trajectory<f64, N, K, NE>,
+        truth: &[SVector<f64, N>],
+        message: &mut Option<String>,
+    ) -> Option<EstimatorMetrics> {
+        let p0 = self.info.prior.try_inverse()?;
+        let l0 = p0.cholesky()?.l();
+        let mut rms = Vec::with_capacity(settings.runs);
+        let mut first = None;
+        let mut failed = 0;
+        for run in 0..settings.runs {
+            let mut rng = run_rng(settings.seed, index, run);
+            let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+            let q_hat0 = self.initial_state + l0 * xi;
+            let outcome = measurements(&self.info.sensor, truth, &mut rng)
+                .and_then(|z| run_estimator(kind, self, traj, truth, &z, &q_hat0));
+            match outcome {
+                Ok(r) if r.rms_final.is_finite() => {
+                    rms.push(r.rms_final);
+                    first.get_or_insert(r);
+                }
+                Ok(_) => failed += 1,
+                Err(e) => {
+                    failed += 1;
+                    message.get_or_insert(format!("{kind}: {e}"));
+                }
+            }
+        }
+        let first = first?;
+        Some(EstimatorMetrics {
+            rms_final: first.rms_final,
+            rms_final_median: median(&rms)?,
+            rms_position_final: first.rms_position_final,
+            lambda_min_info: first.lambda_min_info,
+            failed_runs: failed,
+        })
+    }
+}

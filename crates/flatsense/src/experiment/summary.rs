@@ -1,0 +1,223 @@
+//! Statistics of an experiment (letter Fig. 1): mean and standard deviation per method and metric,
+//! improvements in percent and Wilcoxon rank-sum p-values per pair of methods.
+
+use super::monte_carlo::{MethodResult, PathMethod, PathResult};
+use super::stats::{MeanStd, improvement_percent, mean_std, rank_sum_p_value};
+use crate::estimate::EstimatorKind;
+use crate::gramian::Method;
+use std::collections::BTreeMap;
+
+/// Which estimator a metric is read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Reading {
+    /// every method with this estimator (comparing paths, not filters)
+    With(EstimatorKind),
+    /// the letter's pairing: random and AS with `ekf`, AS-FL (and variants) with `flat_ekf`
+    Letter,
+    /// the metric does not depend on an estimator
+    Path,
+}
+
+impl Reading {
+    /// `ekf`, `flat_ekf`, `letter` or `none`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reading::With(k) => k.name(),
+            Reading::Letter => "letter",
+            Reading::Path => "none",
+        }
+    }
+}
+
+/// A metric of the experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Metric {
+    /// `RMS(e_f)`, first run
+    RmsFinal,
+    /// median `RMS(e_f)` over the runs
+    RmsFinalMedian,
+    /// RMS of the final position error, first run, m
+    RmsPositionFinal,
+    /// `lambda_min(P^-1(t_f))` of the estimator
+    LambdaMinInfo,
+    /// `lambda_min` of the exact Gramian of the path
+    LambdaMinGramian,
+    /// optimisation wall time, s
+    SolveSeconds,
+    /// objective evaluations
+    Iterations,
+}
+
+impl Metric {
+    /// Every metric, in report order.
+    pub const ALL: [Metric; 7] = [
+        Metric::RmsFinal,
+        Metric::RmsFinalMedian,
+        Metric::RmsPositionFinal,
+        Metric::LambdaMinInfo,
+        Metric::LambdaMinGramian,
+        Metric::SolveSeconds,
+        Metric::Iterations,
+    ];
+
+    /// The JSON key.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::RmsFinal => "rms_final",
+            Metric::RmsFinalMedian => "rms_final_median",
+            Metric::RmsPositionFinal => "rms_position_final",
+            Metric::LambdaMinInfo => "lambda_min_info",
+            Metric::LambdaMinGramian => "lambda_min_gramian",
+            Metric::SolveSeconds => "solve_seconds",
+            Metric::Iterations => "iterations",
+        }
+    }
+
+    /// Whether a larger value is better (information) or worse (errors, time).
+    pub fn higher_is_better(self) -> bool {
+        matches!(self, Metric::LambdaMinInfo | Metric::LambdaMinGramian)
+    }
+
+    /// Whether the metric is read from an estimator.
+    pub fn needs_estimator(self) -> bool {
+        matches!(self, Metric::RmsFinal | Metric::RmsFinalMedian | Metric::RmsPositionFinal | Metric::LambdaMinInfo)
+    }
+
+    /// The metric's value for one method on one path (`None` when missing or not finite).
+    pub fn value(self, method: PathMethod, r: &MethodResult, reading: Reading) -> Option<f64> {
+        let kind = match reading {
+            Reading::With(k) => k,
+            Reading::Letter | Reading::Path => method.letter_estimator(),
+        };
+        let e = || r.estimators.get(&kind).and_then(|m| m.as_ref());
+        let v = match self {
+            Metric::RmsFinal => e()?.rms_final,
+            Metric::RmsFinalMedian => e()?.rms_final_median,
+            Metric::RmsPositionFinal => e()?.rms_position_final,
+            Metric::LambdaMinInfo => e()?.lambda_min_info,
+            Metric::LambdaMinGramian => r.lambda_min_gramian,
+            Metric::SolveSeconds => r.solve_seconds,
+            Metric::Iterations => r.iterations as f64,
+        };
+        v.is_finite().then_some(v)
+    }
+}
+
+/// One pairwise comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// the method compared
+    pub a: PathMethod,
+    /// the baseline
+    pub b: PathMethod,
+    /// the metric
+    pub metric: Metric,
+    /// where the metric is read
+    pub reading: Reading,
+    /// improvement of `a` over `b` in percent of `b`'s mean (positive = better)
+    pub improvement_percent: Option<f64>,
+    /// two-sided Wilcoxon rank-sum p-value
+    pub p_value: Option<f64>,
+}
+
+/// The statistics of an experiment.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Summary {
+    /// `method -> key -> mean/std`; keys are metric names read with `ekf` (or path metrics), and
+    /// `flat_ekf.<metric>`, `letter.<metric>` for the other readings
+    pub methods: BTreeMap<PathMethod, BTreeMap<String, MeanStd>>,
+    /// pairwise comparisons
+    pub comparisons: Vec<Comparison>,
+    /// paths left out of a method's statistics (drawing or solving or estimation failed)
+    pub excluded: BTreeMap<PathMethod, usize>,
+    /// path indices without a random feasible path
+    pub failed_paths: Vec<usize>,
+}
+
+fn key(metric: Metric, reading: Reading) -> String {
+    match reading {
+        Reading::With(EstimatorKind::Ekf) | Reading::Path => metric.name().to_string(),
+        r => format!("{}.{}", r.name(), metric.name()),
+    }
+}
+
+/// The readings of a metric.
+pub fn readings(metric: Metric) -> Vec<Reading> {
+    if metric.needs_estimator() {
+        vec![Reading::With(EstimatorKind::Ekf), Reading::With(EstimatorKind::FlatEkf), Reading::Letter]
+    } else {
+        vec![Reading::Path]
+    }
+}
+
+/// The pairs compared: (AS, random), (AS-FL, random), (AS-FL, AS), and every other requested plan
+/// against random and AS.
+pub fn pairs(methods: &[PathMethod]) -> Vec<(PathMethod, PathMethod)> {
+    let random = PathMethod::Random;
+    let exact = PathMethod::Plan(Method::As);
+    let mut out = Vec::new();
+    for &m in methods {
+        if m == random {
+            continue;
+        }
+        if methods.contains(&random) {
+            out.push((m, random));
+        }
+        if m != exact && methods.contains(&exact) {
+            out.push((m, exact));
+        }
+    }
+    out
+}
+
+/// Values of `metric` for `method` over the paths (missing ones skipped).
+pub fn values(results: &[PathResult], method: PathMethod, metric: Metric, reading: Reading) -> Vec<f64> {
+    results.iter().filter_map(|p| p.methods.get(&method)).filter_map(|r| metric.value(method, r, reading)).collect()
+}
+
+/// Computes the summary of an experiment's paths.
+pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
+    let mut summary = Summary {
+        failed_paths: results.iter().filter(|p| p.error.is_some()).map(|p| p.index).collect(),
+        ..Default::default()
+    };
+    for &m in methods {
+        let mut table = BTreeMap::new();
+        for metric in Metric::ALL {
+            for reading in readings(metric) {
+                if let Some(ms) = mean_std(&values(results, m, metric, reading)) {
+                    table.insert(key(metric, reading), ms);
+                }
+            }
+        }
+        summary.methods.insert(m, table);
+        let complete = values(results, m, Metric::RmsFinal, Reading::Letter).len();
+        summary.excluded.insert(m, results.len() - complete);
+    }
+    for (a, b) in pairs(methods) {
+        for metric in Metric::ALL {
+            let timing = matches!(metric, Metric::SolveSeconds | Metric::Iterations);
+            if timing && b == PathMethod::Random {
+                continue;
+            }
+            for reading in readings(metric) {
+                let va = values(results, a, metric, reading);
+                let vb = values(results, b, metric, reading);
+                let (ma, mb) = (mean_std(&va), mean_std(&vb));
+                let improvement = match (ma, mb) {
+                    (Some(x), Some(y)) => improvement_percent(y.mean, x.mean, metric.higher_is_better()),
+                    _ => None,
+                };
+                summary.comparisons.push(Comparison {
+                    a,
+                    b,
+                    metric,
+                    reading,
+                    improvement_percent: improvement,
+                    p_value: rank_sum_p_value(&va, &vb),
+                });
+            }
+        }
+    }
+    summary
+}

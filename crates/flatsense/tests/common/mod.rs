@@ -1,0 +1,153 @@
+//! Helpers shared by the integration tests: seeded draws, central finite differences, the shipped
+//! scenarios' problems and hand-made feasible paths, an RK4 step of the dynamics.
+// Each test binary uses a different subset of these helpers.
+#![allow(dead_code)]
+
+use flatsense::Real;
+use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::problem::{AnyProblem, Problem};
+use flatsense::scenario::Scenario;
+use nalgebra::{SMatrix, SVector};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+/// A seeded generator (same seed, same draws).
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A uniform draw in `[lo, hi)`.
+pub fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    rng.random_range(lo..hi)
+}
+
+/// A unicycle flat state `eta = (x, y, x', y')` with speed in `[0.2, 4]` m/s.
+pub fn unicycle_eta(r: &mut ChaCha8Rng) -> SVector<f64, 4> {
+    let (speed, heading) = (uniform(r, 0.2, 4.0), uniform(r, -PI, PI));
+    SVector::from([uniform(r, 0.0, 15.0), uniform(r, 0.0, 15.0), speed * heading.cos(), speed * heading.sin()])
+}
+
+/// A unicycle extended state `(x, y, theta, v)` with `theta` inside `(-pi, pi)` and `v > 0`.
+pub fn unicycle_extended(r: &mut ChaCha8Rng) -> SVector<f64, 4> {
+    SVector::from([uniform(r, 0.0, 15.0), uniform(r, 0.0, 15.0), uniform(r, -3.1, 3.1), uniform(r, 0.2, 4.0)])
+}
+
+/// A quadrotor flat state (position, velocity, acceleration, jerk) with `y'' + g > 0`.
+pub fn quadrotor_eta(r: &mut ChaCha8Rng) -> SVector<f64, 8> {
+    SVector::from([
+        uniform(r, 0.0, 15.0),
+        uniform(r, 0.0, 15.0),
+        uniform(r, -3.0, 3.0),
+        uniform(r, -3.0, 3.0),
+        uniform(r, -4.0, 4.0),
+        uniform(r, -4.0, 4.0),
+        uniform(r, -3.0, 3.0),
+        uniform(r, -3.0, 3.0),
+    ])
+}
+
+/// A quadrotor extended state `(x, y, x', y', theta, omega, f, f')` with `f > 0`.
+pub fn quadrotor_extended(r: &mut ChaCha8Rng) -> SVector<f64, 8> {
+    SVector::from([
+        uniform(r, 0.0, 15.0),
+        uniform(r, 0.0, 15.0),
+        uniform(r, -3.0, 3.0),
+        uniform(r, -3.0, 3.0),
+        uniform(r, -3.1, 3.1),
+        uniform(r, -2.0, 2.0),
+        uniform(r, 2.0, 8.0),
+        uniform(r, -3.0, 3.0),
+    ])
+}
+
+/// Central differences of `f` at `x`: column `j` is `(f(x + h_j e_j) - f(x - h_j e_j)) / (2 h_j)`
+/// with `h_j = h max(1, |x_j|)`.
+pub fn central_jacobian<const A: usize, const B: usize>(
+    f: impl Fn(&SVector<f64, A>) -> SVector<f64, B>,
+    x: &SVector<f64, A>,
+    h: f64,
+) -> SMatrix<f64, B, A> {
+    let mut out = SMatrix::<f64, B, A>::zeros();
+    for j in 0..A {
+        let step = h * x[j].abs().max(1.0);
+        let (mut plus, mut minus) = (*x, *x);
+        plus[j] += step;
+        minus[j] -= step;
+        out.set_column(j, &((f(&plus) - f(&minus)) / (2.0 * step)));
+    }
+    out
+}
+
+/// `||a - b||_F / ||b||_F`.
+pub fn relative_difference<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f64, R, C>) -> f64 {
+    (a - b).norm() / b.norm()
+}
+
+/// The shipped unicycle scenario's problem (letter Case A).
+pub fn unicycle_problem() -> Problem<Unicycle, 3, 2, 4> {
+    match AnyProblem::from_scenario(&Scenario::load("unicycle").expect("shipped scenario")).expect("valid") {
+        AnyProblem::Unicycle(p) => p,
+        AnyProblem::PlanarQuadrotor(_) => panic!("the unicycle scenario builds a unicycle"),
+    }
+}
+
+/// The shipped quadrotor scenario's problem (letter Case B).
+pub fn quadrotor_problem() -> Problem<PlanarQuadrotor, 6, 2, 8> {
+    match AnyProblem::from_scenario(&Scenario::load("quadrotor").expect("shipped scenario")).expect("valid") {
+        AnyProblem::PlanarQuadrotor(p) => p,
+        AnyProblem::Unicycle(_) => panic!("the quadrotor scenario builds a quadrotor"),
+    }
+}
+
+/// A feasible unicycle path from `q0 = (14, 1, -pi)`: `P1` is the start, `P2` lies on the heading
+/// ray, the rest is a gentle left turn towards the markers.
+pub const UNICYCLE_PATH: [[f64; 2]; 6] = [[14.0, 1.0], [12.5, 1.0], [10.0, 2.0], [7.0, 5.0], [5.0, 8.0], [3.0, 10.0]];
+
+/// A feasible quadrotor path from rest at `(10, 1)`: the first four control points equal the start
+/// (velocity, acceleration and jerk vanish at `t0`, thrust = hover), then a gentle climb to the left.
+pub const QUADROTOR_PATH: [[f64; 2]; 8] =
+    [[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [9.0, 2.0], [7.5, 3.5], [6.0, 5.0], [5.0, 6.5]];
+
+/// Control points as vectors.
+pub fn points<const L: usize>(path: &[[f64; 2]; L]) -> Vec<SVector<f64, 2>> {
+    path.iter().map(|p| SVector::from(*p)).collect()
+}
+
+/// Control points as rows (the form [`Problem::evaluate`] takes).
+pub fn rows<const K: usize>(points: &[SVector<f64, K>]) -> Vec<Vec<f64>> {
+    points.iter().map(|p| p.iter().copied().collect()).collect()
+}
+
+/// The eigenvalues of a symmetric matrix, ascending.
+pub fn eigenvalues<const D: usize>(m: &SMatrix<f64, D, D>) -> Vec<f64> {
+    let dense = nalgebra::DMatrix::from_fn(D, D, |i, j| m[(i, j)]);
+    let mut values: Vec<f64> = nalgebra::SymmetricEigen::new(dense).eigenvalues.iter().copied().collect();
+    values.sort_by(f64::total_cmp);
+    values
+}
+
+/// One RK4 step of `q' = f(q, u)` with the inputs at the step's start, midpoint and end.
+pub fn rk4_step<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    q: &SVector<T, N>,
+    inputs: [&SVector<T, K>; 3],
+    h: f64,
+) -> SVector<T, N>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let half = T::cst(0.5 * h);
+    let k1 = model.dynamics(q, inputs[0]);
+    let k2 = model.dynamics(&(q + k1 * half), inputs[1]);
+    let k3 = model.dynamics(&(q + k2 * half), inputs[1]);
+    let k4 = model.dynamics(&(q + k3 * T::cst(h)), inputs[2]);
+    q + (k1 + (k2 + k3) * T::cst(2.0) + k4) * T::cst(h / 6.0)
+}
+
+/// `[1.234e-5, ...]`: a list of numbers in scientific notation.
+pub fn sci(values: &[f64]) -> String {
+    let items: Vec<String> = values.iter().map(|v| format!("{v:.3e}")).collect();
+    format!("[{}]", items.join(", "))
+}

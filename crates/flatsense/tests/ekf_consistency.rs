@@ -1,0 +1,253 @@
+//! Execution of plans on the true system and consistency of the estimators (DESIGN.md sections 7
+//! and 8).
+//!
+//! Consistency is measured by the average normalised estimation error squared at `t_f`,
+//! `NEES = e^T P^-1 e` with `e` the (angle-wrapped) error of `q`, over `M = 200` seeded Monte Carlo
+//! runs (`q_hat0 ~ N(q0, P0)`, fresh range noise, common random numbers for both filters). For a
+//! consistent filter `M * NEES ~ chi^2(n M)`; the test asserts the two-sided 99% interval (statrs'
+//! chi-square quantiles) where a filter must be consistent, and documented looser bounds where it
+//! is not, for a reason measured here:
+//!
+//! | average NEES at t_f, M = 200     | unicycle (n = 3) | quadrotor (n = 6) |
+//! |----------------------------------|------------------|-------------------|
+//! | 99% interval                     | [2.57, 3.46]     | [5.39, 6.65]      |
+//! | ekf, scenario P0 and R           | 3.64             | 6.87              |
+//! | ekf, P0 and R x 0.01             | 2.92             | 5.96              |
+//! | flat_ekf, scenario P0 and R      | 4.18             | 20.35             |
+//! | flat_ekf, P0 and R x 0.01        | 4.14             | 10.34             |
+//!
+//! - The `ekf` is consistent where its linearisation holds (small `P0` and `R`); at the scenarios'
+//!   noise levels the nonlinearity of the dynamics and ranges makes it mildly overconfident.
+//! - The `flat_ekf` stays overconfident in the linear regime: its covariance is propagated by
+//!   `exp(A_b dT)`, as if the flat input `v` were exogenous, while `v_hat = E(q_e) u_e + Gamma(q_e)`
+//!   depends on `eta` at fixed `u_e`. Replacing `exp(A_b dT)` by the exact Jacobian of its own RK4
+//!   step (a diagnostic, not shipped) gave 3.08 / 6.09 (small noise) and 3.09 / 8.06 (scenario
+//!   noise): the inconsistency comes from the prediction of DESIGN.md section 7, not from the
+//!   mapping back to `q` by letter eq. (11).
+
+use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
+use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::problem::{AnyProblem, Problem};
+use flatsense::scenario::Scenario;
+use flatsense::sensor::RangeSensor;
+use flatsense::spline::BSpline;
+use flatsense::timing::Horizon;
+use flatsense::trajectory::{Sampler, Trajectory};
+use nalgebra::{DMatrix, DVector, SVector};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// The feasible unicycle path of `examples/evaluate_path.rs`.
+const UNICYCLE_PATH: [[f64; 2]; 6] = [[14.0, 1.0], [12.5, 1.0], [10.0, 2.0], [7.0, 5.0], [5.0, 8.0], [3.0, 10.0]];
+/// A gentle quadrotor path from rest at (10, 1): four control points at the start make velocity,
+/// acceleration and jerk zero and the thrust hover at `t0`.
+const QUADROTOR_PATH: [[f64; 2]; 8] =
+    [[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [9.5, 1.5], [8.5, 2.5], [7.5, 3.5], [7.0, 4.0]];
+/// Monte Carlo runs per NEES average.
+const RUNS: usize = 200;
+/// Factor on `P0` and `R` that puts the filters in the regime where their linearisations hold.
+const LINEAR_REGIME: f64 = 0.01;
+
+fn vectors(path: &[[f64; 2]]) -> Vec<SVector<f64, 2>> {
+    path.iter().map(|p| SVector::from(*p)).collect()
+}
+
+/// Samples `points` with the problem's spline basis and timing law over a horizon with step `dt`.
+fn sample_with<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    spline: BSpline,
+    points: &[SVector<f64, K>],
+    dt: f64,
+) -> Trajectory<f64, N, K, NE> {
+    let horizon = Horizon::new(problem.horizon.duration, dt);
+    let mut traj = Trajectory::new();
+    Sampler::new(spline, problem.law, horizon, NE / K).sample(&problem.model, points, &mut traj).expect("path samples");
+    traj
+}
+
+fn feasible_problem(name: &str, path: &[[f64; 2]]) -> AnyProblem {
+    let problem = AnyProblem::from_scenario(&Scenario::load(name).expect("built-in scenario")).expect("problem");
+    let points: Vec<Vec<f64>> = path.iter().map(|p| p.to_vec()).collect();
+    let evaluation = problem.evaluate(&points).expect("path evaluates");
+    assert!(
+        evaluation.feasible,
+        "{name} path infeasible: {} ({:e})",
+        evaluation.worst_constraint, evaluation.max_violation
+    );
+    problem
+}
+
+fn unicycle() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
+    let AnyProblem::Unicycle(problem) = feasible_problem("unicycle", &UNICYCLE_PATH) else { panic!("unicycle") };
+    let traj = sample_with(&problem, problem.spline.clone(), &vectors(&UNICYCLE_PATH), problem.horizon.step);
+    (problem, traj)
+}
+
+fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) {
+    let AnyProblem::PlanarQuadrotor(problem) = feasible_problem("quadrotor", &QUADROTOR_PATH) else {
+        panic!("quadrotor")
+    };
+    let traj = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_PATH), problem.horizon.step);
+    (problem, traj)
+}
+
+/// Scales `P0`, the extended prior variances and `R` by `factor`.
+fn scale_noise<M, const N: usize, const K: usize, const NE: usize>(problem: &mut Problem<M, N, K, NE>, factor: f64) {
+    problem.info.prior /= factor;
+    problem.info.extended_prior /= factor;
+    let r = problem.info.sensor.covariance() * factor;
+    let markers = problem.info.sensor.markers().to_vec();
+    problem.info.sensor = RangeSensor::new(markers, r, problem.horizon.step).expect("scaled sensor");
+}
+
+/// Largest `|q(t_i) - q_plan(t_i)|` of the executed plan (all components).
+fn execution_error<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> f64 {
+    let truth = execute(model, traj);
+    assert_eq!(truth.len(), traj.horizon.steps + 1);
+    truth.iter().enumerate().map(|(i, q)| (q - traj.state[2 * i]).amax()).fold(0.0, f64::max)
+}
+
+/// Average NEES at `t_f` of `[ekf, flat_ekf]` over [`RUNS`] seeded runs.
+fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> [f64; 2] {
+    let truth = execute(&problem.model, traj);
+    let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
+    let l0 = p0.cholesky().expect("P0 is SPD").l();
+    let mut sums = [0.0; 2];
+    for run in 0..RUNS {
+        let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
+        let q_hat0 = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+        let z = measurements(&problem.info.sensor, &truth, &mut rng).expect("R is SPD");
+        for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
+            let result = run_estimator(kind, problem, traj, &truth, &z, &q_hat0);
+            let result = result.unwrap_or_else(|e| panic!("{kind} run {run}: {e}"));
+            assert!(result.rms_final.is_finite() && result.lambda_min_info > 0.0);
+            *sum += result.nees_final;
+        }
+    }
+    sums.map(|s| s / RUNS as f64)
+}
+
+/// Two-sided 99% interval of the average NEES of a consistent filter: `chi^2(n M)` quantiles / M.
+fn chi_square_interval(n: usize) -> (f64, f64) {
+    let chi = ChiSquared::new((n * RUNS) as f64).expect("positive degrees of freedom");
+    (chi.inverse_cdf(0.005) / RUNS as f64, chi.inverse_cdf(0.995) / RUNS as f64)
+}
+
+/// Asserts the NEES table of the module doc for one robot: `ekf_bound` and `flat_bound` are the
+/// documented upper bounds (in units of `n`) at the scenario's noise.
+fn check_consistency<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    mut problem: Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+    ekf_bound: f64,
+    flat_bound: f64,
+) {
+    let (lo, hi) = chi_square_interval(N);
+    let n = N as f64;
+    let [ekf, flat] = average_nees(&problem, traj);
+    println!(
+        "{}: scenario noise: NEES ekf {ekf:.3}, flat_ekf {flat:.3}; 99% interval [{lo:.3}, {hi:.3}]",
+        problem.model.name()
+    );
+    assert!(ekf > lo && ekf < ekf_bound * n, "ekf NEES {ekf} outside ({lo}, {ekf_bound} n)");
+    assert!(flat > lo && flat < flat_bound * n, "flat_ekf NEES {flat} outside ({lo}, {flat_bound} n)");
+    scale_noise(&mut problem, LINEAR_REGIME);
+    let [ekf, flat] = average_nees(&problem, traj);
+    println!("{}: P0, R x {LINEAR_REGIME}: NEES ekf {ekf:.3}, flat_ekf {flat:.3}", problem.model.name());
+    assert!(ekf > lo && ekf < hi, "ekf NEES {ekf} outside the 99% interval [{lo}, {hi}] where it must be consistent");
+    assert!(
+        flat > hi && flat < flat_bound * n,
+        "flat_ekf NEES {flat} no longer overconfident in the linear regime (or beyond {flat_bound} n): \
+         if it became consistent, tighten this test to [{lo}, {hi}] and update the module doc"
+    );
+}
+
+#[test]
+fn unicycle_estimators_consistency() {
+    let (problem, traj) = unicycle();
+    check_consistency(problem, &traj, 1.3, 2.0);
+}
+
+#[test]
+fn quadrotor_estimators_consistency() {
+    let (problem, traj) = quadrotor();
+    check_consistency(problem, &traj, 1.3, 5.0);
+}
+
+#[test]
+fn execution_reproduces_a_smooth_plan_to_rk4_accuracy() {
+    // single-segment splines: the inputs are smooth, RK4 is fourth order
+    let (problem, _) = unicycle();
+    let points = vectors(&[[14.0, 1.0], [8.0, 1.0], [4.0, 8.0]]);
+    let spline = BSpline::new(2, 3).unwrap();
+    let coarse = execution_error(&problem.model, &sample_with(&problem, spline.clone(), &points, 0.1));
+    let fine = execution_error(&problem.model, &sample_with(&problem, spline, &points, 0.05));
+    assert!(coarse < 1e-8 && coarse / fine > 12.0, "unicycle: {coarse:e} at dT = 0.1, {fine:e} at 0.05");
+    let (problem, _) = quadrotor();
+    let points = vectors(&[[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [7.0, 4.0]]);
+    let spline = BSpline::new(4, 5).unwrap();
+    let coarse = execution_error(&problem.model, &sample_with(&problem, spline.clone(), &points, 0.1));
+    let fine = execution_error(&problem.model, &sample_with(&problem, spline, &points, 0.05));
+    assert!(coarse < 1e-8 && coarse / fine > 12.0, "quadrotor: {coarse:e} at dT = 0.1, {fine:e} at 0.05");
+}
+
+#[test]
+fn execution_of_the_example_paths_has_first_order_knot_errors() {
+    // The highest flat derivative of a B-spline jumps at its interior knots (unicycle: omega;
+    // quadrotor: torque), and RK4 with inputs at a step's start, middle and end then commits an
+    // O(dT) error in each step holding a knot: mm, not 1e-6 m, at dT = 0.1.
+    let (problem, traj) = unicycle();
+    let error = execution_error(&problem.model, &traj);
+    assert!(error < 1e-2, "unicycle execution error {error:e}");
+    let (problem, traj) = quadrotor();
+    let coarse = execution_error(&problem.model, &traj);
+    let half = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_PATH), 0.05);
+    let fine = execution_error(&problem.model, &half);
+    let ratio = coarse / fine;
+    assert!(coarse < 5e-2 && (1.8..2.2).contains(&ratio), "quadrotor: {coarse:e} at dT = 0.1, ratio {ratio}");
+}
+
+#[test]
+fn measurement_noise_is_seeded_and_has_covariance_r() {
+    let r = DMatrix::from_row_slice(2, 2, &[0.1, 0.04, 0.04, 0.2]);
+    let sensor = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], r.clone(), 0.1).unwrap();
+    let truth = vec![SVector::from([3.0, 4.0, 0.0]); 20001];
+    let z = measurements(&sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+    assert_eq!(z, measurements(&sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3)).unwrap());
+    assert_eq!(z.len(), truth.len() - 1);
+    let h = sensor.measure(&SVector::from([3.0, 4.0]));
+    let mut covariance = DMatrix::<f64>::zeros(2, 2);
+    for zi in &z {
+        let w = zi - &h;
+        covariance += &w * w.transpose();
+    }
+    covariance /= z.len() as f64;
+    // standard error of a sample covariance entry of 20000 draws: < 2.5e-3
+    assert!((covariance - r).amax() < 1e-2);
+}
+
+#[test]
+fn broken_run_inputs_are_errors_not_nans() {
+    let (problem, traj) = unicycle();
+    let truth = execute(&problem.model, &traj);
+    let mut z = measurements(&problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    let q0 = problem.initial_state;
+    for kind in EstimatorKind::ALL {
+        let short = run_estimator(kind, &problem, &traj, &truth, &z[1..], &q0);
+        assert_eq!(short, Err(EstimateError::Dimension { what: "measurements", expected: 100, found: 99 }));
+        let truncated = run_estimator(kind, &problem, &traj, &truth[1..], &z, &q0);
+        assert!(matches!(truncated, Err(EstimateError::Dimension { what: "true states", .. })));
+    }
+    z[40] = DVector::from_vec(vec![f64::NAN, 3.0]);
+    for kind in EstimatorKind::ALL {
+        let error = run_estimator(kind, &problem, &traj, &truth, &z, &q0).expect_err("a NaN range must fail");
+        assert!(matches!(error, EstimateError::NonFinite { step: 41, .. }), "{kind}: {error}");
+    }
+}

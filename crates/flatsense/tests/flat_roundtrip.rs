@@ -1,0 +1,211 @@
+//! Flatness round trips (DESIGN.md section 8): the flatness maps are each other's inverse on
+//! random points, flat jets map back to the states and inputs they came from, and the planned
+//! inputs integrated through `q' = f(q, u)` reproduce the planned states as `dT -> 0`.
+
+mod common;
+
+use approx::assert_relative_eq;
+use common::{
+    QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rk4_step, rng, rows,
+    sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
+};
+use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::problem::wrap_angle;
+use flatsense::spline::BSpline;
+use flatsense::timing::{Horizon, TimingLaw};
+use flatsense::trajectory::{Sampler, Trajectory};
+use nalgebra::SVector;
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+/// Both round trips of the change of coordinates, and `(q_e, u_e) -> (eta, v) -> (q_e, u_e)`
+/// through the decoupling matrix and `extended_input`.
+fn check_round_trips<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    r: &mut ChaCha8Rng,
+    eta_of: fn(&mut ChaCha8Rng) -> SVector<f64, NE>,
+    extended_of: fn(&mut ChaCha8Rng) -> SVector<f64, NE>,
+) where
+    M: FlatSystem<N, K, NE>,
+{
+    for _ in 0..200 {
+        let eta = eta_of(r);
+        assert_relative_eq!(model.extended_to_eta(&model.eta_to_extended(&eta)), eta, max_relative = 1e-12);
+        let qe = extended_of(r);
+        let back = model.eta_to_extended(&model.extended_to_eta(&qe));
+        assert_relative_eq!(back, qe, epsilon = 1e-12, max_relative = 1e-12);
+        // the flat input of (q_e, u_e) is realised by u_e again
+        let ue = SVector::<f64, K>::from_fn(|_, _| uniform(r, -2.0, 2.0));
+        let (e, gamma) = model.decoupling(&qe);
+        let v = gamma + e * ue;
+        let again = model.extended_input(&model.eta_to_extended(&model.extended_to_eta(&qe)), &v).expect("regular");
+        assert_relative_eq!(again, ue, epsilon = 1e-11, max_relative = 1e-11);
+        assert_relative_eq!(model.physical_input(&back, &again), model.physical_input(&qe, &ue), max_relative = 1e-11);
+    }
+}
+
+#[test]
+fn unicycle_flatness_maps_are_inverse() {
+    check_round_trips(&Unicycle, &mut rng(11), unicycle_eta, unicycle_extended);
+}
+
+#[test]
+fn quadrotor_flatness_maps_are_inverse() {
+    check_round_trips(&PlanarQuadrotor::default(), &mut rng(12), quadrotor_eta, quadrotor_extended);
+}
+
+#[test]
+fn extended_input_refuses_the_singularity() {
+    // v = 0 for the unicycle, f = 0 for the quadrotor: E is singular
+    let v = SVector::from([0.3, -0.2]);
+    assert!(Unicycle.extended_input(&SVector::from([1.0, 2.0, 0.4, 0.0]), &v).is_none());
+    let qe = SVector::from([1.0, 2.0, 0.1, 0.2, 0.3, 0.1, 0.0, 0.5]);
+    assert!(PlanarQuadrotor::default().extended_input(&qe, &v).is_none());
+}
+
+/// Largest error over `t_1..t_N` between the planned states and RK4 of `q' = f(q, u)` from the
+/// planned `q(t0)`, the planned inputs taken at the step's start, midpoint and end (angles
+/// wrapped).
+fn execution_error<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    spline: &BSpline,
+    law: TimingLaw,
+    step: f64,
+    path: &[SVector<f64, K>],
+) -> f64
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let horizon = Horizon::new(10.0, step);
+    let mut sampler = Sampler::new(spline.clone(), law, horizon, NE / K);
+    let mut traj = Trajectory::new();
+    sampler.sample(model, path, &mut traj).expect("the path is regular");
+    let mut q = traj.state[0];
+    let mut worst: f64 = 0.0;
+    for i in 0..horizon.steps {
+        let inputs = [&traj.input[2 * i], &traj.input[2 * i + 1], &traj.input[2 * i + 2]];
+        q = rk4_step(model, &q, inputs, step);
+        let planned = traj.state[2 * i + 2];
+        for c in 0..N {
+            let d = q[c] - planned[c];
+            let d = if model.angle_components().contains(&c) { wrap_angle(d) } else { d };
+            worst = worst.max(d.abs());
+        }
+    }
+    worst
+}
+
+const STEPS: [f64; 3] = [0.1, 0.05, 0.025];
+
+fn errors<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    spline: &BSpline,
+    law: TimingLaw,
+    path: &[SVector<f64, K>],
+) -> [f64; 3]
+where
+    M: FlatSystem<N, K, NE>,
+{
+    STEPS.map(|dt| execution_error(model, spline, law, dt, path))
+}
+
+/// On a knot-free curve (a Bezier curve: the planned inputs are analytic in time) the executed
+/// states converge to the planned ones at fourth order.
+#[test]
+fn planned_inputs_reproduce_planned_states_at_fourth_order_on_smooth_curves() {
+    let unicycle = unicycle_problem();
+    let quadrotor = quadrotor_problem();
+    // the hand-made control points, as one polynomial piece of degree L - 1
+    let cases = [
+        ("unicycle", errors(&unicycle.model, &BSpline::new(5, 6).unwrap(), unicycle.law, &points(&UNICYCLE_PATH))),
+        ("quadrotor", errors(&quadrotor.model, &BSpline::new(7, 8).unwrap(), quadrotor.law, &points(&QUADROTOR_PATH))),
+    ];
+    for (name, e) in cases {
+        println!("{name} (Bezier): max |q_rk4(t_i) - q_plan(t_i)| at dT = {STEPS:?}: {}", sci(&e));
+        assert!(e[0] < 1e-4, "{name}: error {:.3e} at dT = 0.1", e[0]);
+        for w in e.windows(2) {
+            assert!(w[0] / w[1] > 8.0, "{name}: errors {} do not shrink at fourth order", sci(&e));
+        }
+    }
+}
+
+/// On the shipped splines (degree 2 and 4 with interior knots) an input component jumps at every
+/// knot (unicycle `omega ~ xi''`, quadrotor `tau ~ xi''''`), and RK4 sampling a jump converges
+/// at first order only: the error still vanishes with `dT` but at rate 2 per halving.
+#[test]
+fn planned_inputs_reproduce_planned_states_on_the_shipped_splines() {
+    let unicycle = unicycle_problem();
+    let quadrotor = quadrotor_problem();
+    let steps = [0.1, 0.05, 0.025, 0.0125, 0.00625];
+    let e_uni =
+        steps.map(|dt| execution_error(&unicycle.model, &unicycle.spline, unicycle.law, dt, &points(&UNICYCLE_PATH)));
+    let e_quad = steps
+        .map(|dt| execution_error(&quadrotor.model, &quadrotor.spline, quadrotor.law, dt, &points(&QUADROTOR_PATH)));
+    println!("shipped splines: max |q_rk4(t_i) - q_plan(t_i)| at dT = {steps:?}");
+    println!("  unicycle  (degree 2, constant speed): {}", sci(&e_uni));
+    println!("  quadrotor (degree 4, uniform):        {}", sci(&e_quad));
+    // the unicycle's knots fall anywhere in a step, so its errors are not monotone; they vanish
+    assert!(e_uni.iter().all(|e| *e < 1e-2), "{}", sci(&e_uni));
+    assert!(e_uni[4] < 0.5 * e_uni[0], "{}", sci(&e_uni));
+    // the quadrotor's knots (t = 2.5, 5, 7.5 s) are sample times: exactly first order
+    for w in e_quad.windows(2) {
+        assert!((1.8..2.2).contains(&(w[0] / w[1])), "{}", sci(&e_quad));
+    }
+    // the cause: a knot sample holds the input of the piece after the knot, which is wrong for the
+    // step that ends there. Taking the left limit at step ends restores fourth order.
+    let one_sided = STEPS.map(|dt| {
+        let horizon = Horizon::new(10.0, dt);
+        // s = t / T' with T' slightly off T puts the knot samples just before / after the knots
+        let sample = |scale: f64| {
+            let h = Horizon { duration: horizon.duration * scale, ..horizon };
+            let mut traj = Trajectory::new();
+            Sampler::new(quadrotor.spline.clone(), quadrotor.law, h, 4)
+                .sample(&quadrotor.model, &points(&QUADROTOR_PATH), &mut traj)
+                .expect("regular");
+            traj
+        };
+        let (left, right) = (sample(1.0 + 1e-13), sample(1.0 - 1e-13));
+        let mut q = right.state[0];
+        let mut worst: f64 = 0.0;
+        for i in 0..horizon.steps {
+            let inputs = [&right.input[2 * i], &right.input[2 * i + 1], &left.input[2 * i + 2]];
+            q = rk4_step(&quadrotor.model, &q, inputs, dt);
+            worst = worst.max((q - right.state[2 * i + 2]).amax());
+        }
+        worst
+    });
+    println!("  quadrotor, left limits at step ends:  {} (dT = {STEPS:?})", sci(&one_sided));
+    assert!(one_sided[0] < 1e-6 && one_sided[0] / one_sided[1] > 8.0 && one_sided[1] / one_sided[2] > 8.0);
+}
+
+#[test]
+fn planned_initial_state_is_the_nominal_one() {
+    let unicycle = unicycle_problem();
+    let quadrotor = quadrotor_problem();
+    // the hand-made paths used throughout the tests are feasible
+    for e in [unicycle.evaluate(&rows(&points(&UNICYCLE_PATH))), quadrotor.evaluate(&rows(&points(&QUADROTOR_PATH)))] {
+        let e = e.expect("regular");
+        assert!(e.feasible, "infeasible: {} by {:.3e}", e.worst_constraint, e.max_violation);
+    }
+    let mut traj = Trajectory::new();
+    unicycle.sampler().sample(&unicycle.model, &points(&UNICYCLE_PATH), &mut traj).expect("regular");
+    assert!(unicycle.initial_mismatch(&traj) < 1e-9, "mismatch {:.3e}", unicycle.initial_mismatch(&traj));
+    // the heading is the direction of P2 - P1 = (-1.5, 0): pi (the same angle as q0's -pi)
+    assert_relative_eq!(traj.state[0][2].abs(), PI, epsilon = 1e-12);
+    assert_relative_eq!(traj.input[0][0], 1.0, epsilon = 1e-12);
+
+    let mut traj = Trajectory::new();
+    quadrotor.sampler().sample(&quadrotor.model, &points(&QUADROTOR_PATH), &mut traj).expect("regular");
+    assert!(quadrotor.initial_mismatch(&traj) < 1e-9, "mismatch {:.3e}", quadrotor.initial_mismatch(&traj));
+    // at rest: hover thrust, no thrust rate
+    let m = &quadrotor.model;
+    assert_relative_eq!(traj.input[0][0], m.mass * m.gravity, epsilon = 1e-12);
+    assert_relative_eq!(traj.extended_state[0][7], 0.0, epsilon = 1e-12);
+
+    // a path whose second control point leaves the heading ray does not start at q0
+    let mut bent = points(&UNICYCLE_PATH);
+    bent[1][1] += 0.1;
+    let mut traj = Trajectory::new();
+    unicycle.sampler().sample(&unicycle.model, &bent, &mut traj).expect("regular");
+    assert!(unicycle.initial_mismatch(&traj) > 1e-2);
+}

@@ -1,0 +1,525 @@
+//! The identities of DESIGN.md section 8 that the Constructibility Gramians must hold: the
+//! information ODE of the Brunovsky system against the closed-form quadrature (letter eq. 9), the
+//! AS Gramian against a discrete information filter (letter Remark 1), the exact Gramians of the
+//! extended state in `q_e` and `eta` coordinates, the mu-norm bound, how far the AS-FL variants
+//! are from AS on random feasible paths, and the exact gradients of the objective and the
+//! constraints.
+//!
+//! Run with `cargo test -p flatsense --release --test gramian_identities -- --nocapture` to see
+//! the printed errors and the table.
+
+mod common;
+
+use common::{QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem, relative_difference, rk4_step, rng, rows, sci};
+use common::{eigenvalues, unicycle_problem, uniform};
+use flatsense::Real;
+use flatsense::gramian::brunovsky::{as_fl_gramian, brunovsky_quadrature, eta_exact_gramian, extended_gramian};
+use flatsense::gramian::sensitivity::as_gramian;
+use flatsense::gramian::{Information, Method, dense_pattern, integrate_information};
+use flatsense::model::FlatSystem;
+use flatsense::objective::{spectrum, spectrum_with_gradient};
+use flatsense::problem::Problem;
+use flatsense::real::{Grad, unit};
+use flatsense::sensor::RangeSensor;
+use flatsense::spline::BSpline;
+use flatsense::timing::Horizon;
+use flatsense::trajectory::{Sampler, Trajectory};
+use nalgebra::{Const, DMatrix, SMatrix, SVector, SymmetricEigen};
+use num_dual::{DualVec, jacobian};
+
+/// The problem's sensor and priors, with the Gramian weight `W = (R dT)^-1` of sampling time `dt`.
+fn information_for<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    dt: f64,
+) -> Information<N, NE>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let s = &problem.info.sensor;
+    let sensor = RangeSensor::new(s.markers().to_vec(), s.covariance().clone(), dt).expect("valid sensor");
+    Information { sensor, ..problem.info.clone() }
+}
+
+/// The trajectory of `path` on `spline` with the problem's timing law over `T = 10 s` in steps `dt`.
+fn sample<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    spline: &BSpline,
+    dt: f64,
+    path: &[SVector<f64, K>],
+) -> Trajectory<f64, N, K, NE>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut traj = Trajectory::new();
+    Sampler::new(spline.clone(), problem.law, Horizon::new(10.0, dt), NE / K)
+        .sample(&problem.model, path, &mut traj)
+        .expect("the path is regular");
+    traj
+}
+
+/// `A_b` of the Brunovsky chain: `eta_i' = eta_{i+K}`.
+fn brunovsky_a<const K: usize, const NE: usize>() -> SMatrix<f64, NE, NE> {
+    let mut a = SMatrix::zeros();
+    for i in 0..NE - K {
+        a[(i, i + K)] = 1.0;
+    }
+    a
+}
+
+/// `H_eta^T W H_eta` at sample `j`: both robots sense the position `eta_0, eta_1` directly.
+fn eta_measurement<const N: usize, const K: usize, const NE: usize>(
+    info: &Information<N, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+    j: usize,
+) -> SMatrix<f64, NE, NE> {
+    let q = &traj.state[j];
+    let w = info.sensor.position_information(&SVector::from([q[0], q[1]])).expect("clear of the markers");
+    let mut out = SMatrix::<f64, NE, NE>::zeros();
+    out.fixed_view_mut::<2, 2>(0, 0).copy_from(&w);
+    out
+}
+
+const STEPS: [f64; 4] = [0.1, 0.05, 0.025, 0.0125];
+
+/// Item 1: RK4 of `G' = -A_b^T G - G A_b + H_eta^T W H_eta` from zero equals the Simpson
+/// quadrature of eq. (9); from the prior `J_eta(t0)^T P_qe0^-1 J_eta(t0)` it equals the quadrature
+/// plus `exp(A_b delta)^T prior exp(A_b delta)` (nalgebra's matrix exponential). Also checks the
+/// assembly of the three AS-FL variants of eq. (21) from these parts.
+fn check_brunovsky_integrator<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    path: &[SVector<f64, K>],
+) -> [f64; 4]
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let ab = brunovsky_a::<K, NE>();
+    STEPS.map(|dt| {
+        let info = information_for(problem, dt);
+        let traj = sample(problem, &problem.spline, dt, path);
+        let steps = traj.horizon.steps;
+        let quadrature = brunovsky_quadrature(&problem.model, &info, &traj).expect("regular");
+        let from_zero = integrate_information(SMatrix::zeros(), steps, dt, &dense_pattern(NE), |j| {
+            (ab, eta_measurement(&info, &traj, j))
+        });
+        let j0 = problem.model.eta_jacobian(&traj.eta[0]);
+        let prior = j0.transpose() * info.extended_prior * j0;
+        let from_prior =
+            integrate_information(prior, steps, dt, &dense_pattern(NE), |j| (ab, eta_measurement(&info, &traj, j)));
+        let delta = -traj.horizon.time(traj.last());
+        // exp(A_b delta) by its series, finite since A_b is nilpotent
+        let (mut phi, mut term) = (SMatrix::<f64, NE, NE>::identity(), SMatrix::<f64, NE, NE>::identity());
+        for k in 1..NE {
+            term = term * ab * (delta / k as f64);
+            phi += term;
+        }
+        let expected = phi.transpose() * prior * phi + quadrature;
+        let error = relative_difference(&from_zero, &quadrature).max(relative_difference(&from_prior, &expected));
+
+        // eq. (21) assembled here: Phi = exp(A_b delta) + c Y Z, Y = sum_j A_b^j delta^(j+1)/(j+1)! B_b
+        let mut bb = SMatrix::<f64, NE, K>::zeros();
+        for d in 0..K {
+            bb[(NE - K + d, d)] = 1.0;
+        }
+        let mut series = SMatrix::<f64, NE, NE>::zeros();
+        let (mut power, mut coefficient) = (SMatrix::<f64, NE, NE>::identity(), delta);
+        for j in 0..NE / K {
+            series += power * coefficient;
+            power *= ab;
+            coefficient *= delta / (j + 2) as f64;
+        }
+        let y = series * bb;
+        let last = traj.last();
+        let z = problem.model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+        let e = problem.model.decoupling(&traj.extended_state[last]).0;
+        let d = problem.model.eta_jacobian_inverse(&traj.extended_state[last]);
+        for (method, gain) in
+            [(Method::AsFlBrunovsky, SMatrix::zeros()), (Method::AsFl, y * z), (Method::AsFlCorrected, -(y * e * z))]
+        {
+            let phi = phi + gain;
+            let g_eta = phi.transpose() * prior * phi + quadrature;
+            let expected = (d.transpose() * g_eta * d).fixed_view::<N, N>(0, 0).into_owned();
+            let got = as_fl_gramian(&problem.model, &info, &traj, method).expect("an AS-FL method").expect("regular");
+            let r = relative_difference(&got, &expected);
+            assert!(r < 1e-12, "{} {method} at dT = {dt}: differs from eq. (21) by {r:.3e}", problem.model.name());
+        }
+        error
+    })
+}
+
+#[test]
+fn brunovsky_information_ode_equals_the_closed_form_quadrature() {
+    let e_uni = check_brunovsky_integrator(&unicycle_problem(), &points(&UNICYCLE_PATH));
+    let e_quad = check_brunovsky_integrator(&quadrotor_problem(), &points(&QUADROTOR_PATH));
+    println!("item 1: RK4 of the Brunovsky information ODE vs eq. (9) + propagated prior, ||.||_F relative");
+    println!("  dT        = {STEPS:?}");
+    println!("  unicycle  = {}", sci(&e_uni));
+    println!("  quadrotor = {}", sci(&e_quad));
+    for (name, e) in [("unicycle", e_uni), ("quadrotor", e_quad)] {
+        assert!(e[0] < 1e-6, "{name}: {}", sci(&e));
+        for w in e.windows(2) {
+            // fourth order, unless already at rounding level
+            assert!(w[1] < 1e-13 || w[0] / w[1] > 8.0, "{name}: {}", sci(&e));
+        }
+    }
+}
+
+/// Item 2: `Y_0 = P0^-1`, `Y_{k+1} = F_k^-T Y_k F_k^-1 + H_{k+1}^T R^-1 H_{k+1}` with `F_k` the
+/// Jacobian (num-dual) of the RK4 step of the dynamics under the planned inputs, measurements at
+/// `t_1..t_N`; relative distance to the AS Gramian at each `dT`.
+fn information_filter_errors<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    path: &[SVector<f64, K>],
+) -> [f64; 4]
+where
+    M: FlatSystem<N, K, NE>,
+{
+    STEPS.map(|dt| {
+        let info = information_for(problem, dt);
+        let traj = sample(problem, &problem.spline, dt, path);
+        let g = as_gramian(&problem.model, &info, &problem.pattern, &traj).expect("regular");
+        let r_inv = info.sensor.covariance().clone().try_inverse().expect("R is regular");
+        let mut y = info.prior;
+        for k in 0..traj.horizon.steps {
+            let u = [0, 1, 2].map(|i| traj.input[2 * k + i].map(DualVec::<f64, Const<N>>::from_re));
+            let f = jacobian(|q| rk4_step(&problem.model, &q, [&u[0], &u[1], &u[2]], dt), &traj.state[2 * k]).1;
+            let f_inv = f.try_inverse().expect("an RK4 step is regular");
+            let q = traj.state[2 * k + 2];
+            let p = SVector::from([q[0], q[1]]);
+            let h =
+                DMatrix::from_fn(
+                    info.sensor.len(),
+                    N,
+                    |i, c| if c < 2 { info.sensor.range_gradient(i, &p)[c] } else { 0.0 },
+                );
+            let update = h.transpose() * &r_inv * h;
+            y = f_inv.transpose() * y * f_inv + SMatrix::<f64, N, N>::from_fn(|a, b| update[(a, b)]);
+        }
+        relative_difference(&y, &g)
+    })
+}
+
+#[test]
+fn as_gramian_is_the_limit_of_the_discrete_information_filter() {
+    let e_uni = information_filter_errors(&unicycle_problem(), &points(&UNICYCLE_PATH));
+    let e_quad = information_filter_errors(&quadrotor_problem(), &points(&QUADROTOR_PATH));
+    println!("item 2: discrete information filter (no process noise) vs AS Gramian, ||.||_F relative");
+    println!("  dT        = {STEPS:?}");
+    println!("  unicycle  = {}", sci(&e_uni));
+    println!("  quadrotor = {}", sci(&e_quad));
+    for (name, e) in [("unicycle", e_uni), ("quadrotor", e_quad)] {
+        assert!(e[0] < 0.1, "{name}: {}", sci(&e));
+        for w in e.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((1.6..2.6).contains(&ratio), "{name}: not first order: {}", sci(&e));
+        }
+    }
+}
+
+#[test]
+fn extended_gramian_leading_block_is_the_as_gramian() {
+    fn check<M, const N: usize, const K: usize, const NE: usize>(
+        problem: &Problem<M, N, K, NE>,
+        path: &[SVector<f64, K>],
+    ) where
+        M: FlatSystem<N, K, NE>,
+    {
+        for dt in [0.1, 0.025] {
+            let info = information_for(problem, dt);
+            let traj = sample(problem, &problem.spline, dt, path);
+            let g = as_gramian(&problem.model, &info, &problem.pattern, &traj).expect("regular");
+            let ge = extended_gramian(&problem.model, &info, &traj).expect("regular");
+            let r = relative_difference(&ge.fixed_view::<N, N>(0, 0).into_owned(), &g);
+            assert!(r < 1e-9, "{} at dT = {dt}: leading block differs by {r:.3e}", problem.model.name());
+            // the whole matrix is symmetric positive definite
+            assert!((ge - ge.transpose()).amax() <= 1e-12 * ge.amax());
+            assert!(eigenvalues(&ge)[0] > 0.0);
+        }
+    }
+    check(&unicycle_problem(), &points(&UNICYCLE_PATH));
+    check(&quadrotor_problem(), &points(&QUADROTOR_PATH));
+}
+
+/// Item 4: `eta_exact_gramian` against `extended_gramian` at dT = 0.1, 0.05, 0.025, 0.0125 on
+/// `spline`.
+fn eta_exact_errors<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    spline: &BSpline,
+    path: &[SVector<f64, K>],
+) -> [f64; 4]
+where
+    M: FlatSystem<N, K, NE>,
+{
+    STEPS.map(|dt| {
+        let info = information_for(problem, dt);
+        let traj = sample(problem, spline, dt, path);
+        let ge = extended_gramian(&problem.model, &info, &traj).expect("regular");
+        let g_eta = eta_exact_gramian(&problem.model, &info, &traj).expect("regular");
+        relative_difference(&g_eta, &ge)
+    })
+}
+
+/// On knot-free curves (one polynomial piece, analytic inputs) the two exact Gramians agree up to
+/// RK4's error, which shrinks at fourth order. On the shipped splines the matrix of the `eta`
+/// system, `A_b + B_b dv/d eta|u_e`, depends on `u_e`, which jumps at the knots (unicycle
+/// `omega`, quadrotor `tau`): the difference then shrinks at first order only.
+#[test]
+fn eta_exact_gramian_equals_extended_gramian_up_to_the_integrator() {
+    let unicycle = unicycle_problem();
+    let quadrotor = quadrotor_problem();
+    let (uni_path, quad_path) = (points(&UNICYCLE_PATH), points(&QUADROTOR_PATH));
+    let smooth = [
+        ("unicycle, Bezier degree 5", eta_exact_errors(&unicycle, &BSpline::new(5, 6).unwrap(), &uni_path)),
+        ("quadrotor, Bezier degree 7", eta_exact_errors(&quadrotor, &BSpline::new(7, 8).unwrap(), &quad_path)),
+    ];
+    let shipped = [
+        ("unicycle, shipped spline", eta_exact_errors(&unicycle, &unicycle.spline, &uni_path)),
+        ("quadrotor, shipped spline", eta_exact_errors(&quadrotor, &quadrotor.spline, &quad_path)),
+    ];
+    println!("item 4: eta_exact_gramian vs extended_gramian, ||.||_F relative, dT = {STEPS:?}");
+    for (name, e) in smooth.iter().chain(&shipped) {
+        println!("  {name:<27} {}", sci(e));
+    }
+    for (name, e) in smooth {
+        assert!(e[0] < 1e-6, "{name}: {}", sci(&e));
+        for w in e.windows(2) {
+            assert!(w[1] < 1e-13 || w[0] / w[1] > 8.0, "{name}: not fourth order: {}", sci(&e));
+        }
+    }
+    for (name, e) in shipped {
+        assert!(e[0] < 5e-3 && e[3] < e[0] / 4.0, "{name}: {}", sci(&e));
+    }
+}
+
+/// Item 5 for every method along one path: `||G||_mu <= lambda_min`, the bound
+/// `||G||_mu >= n^(-1/mu) lambda_min`, growth towards `lambda_min` with `mu`, and the plain formula
+/// `(sum lambda_i^-mu)^(-1/mu)` at `mu = 10`.
+fn check_mu_norm<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    path: &[SVector<f64, K>],
+) where
+    M: FlatSystem<N, K, NE>,
+{
+    let traj = sample(problem, &problem.spline, problem.horizon.step, path);
+    for method in Method::ALL {
+        let g = problem.gramian(method, &traj).expect("regular");
+        let eigenvalues = eigenvalues(&g);
+        let lambda_min = eigenvalues[0];
+        assert!(lambda_min > 0.0);
+        let plain = eigenvalues.iter().map(|l| l.powf(-10.0)).sum::<f64>().powf(-0.1);
+        let mut previous = 0.0;
+        for mu in [10.0, 100.0, 1000.0] {
+            let s = spectrum(&g, mu).expect("positive definite");
+            assert!((s.lambda_min - lambda_min).abs() <= 1e-12 * lambda_min);
+            assert!(s.mu_norm <= lambda_min * (1.0 + 1e-14), "{method}, mu = {mu}: {} > {lambda_min}", s.mu_norm);
+            assert!(s.mu_norm >= lambda_min * (N as f64).powf(-1.0 / mu) * (1.0 - 1e-14));
+            // non-decreasing in mu (equal to lambda_min in f64 once the other eigenvalues' terms
+            // fall below rounding)
+            assert!(s.mu_norm >= previous, "{method}: the mu-norm decreases with mu");
+            previous = s.mu_norm;
+            if mu == 10.0 {
+                assert!((s.mu_norm - plain).abs() <= 1e-12 * plain, "{method}: {} vs {plain}", s.mu_norm);
+            }
+        }
+        // ln(n) / mu bounds the relative gap at mu = 1000
+        assert!((lambda_min - previous) / lambda_min <= (N as f64).ln() / 1000.0);
+    }
+}
+
+#[test]
+fn mu_norm_is_a_lower_bound_that_tends_to_lambda_min() {
+    check_mu_norm(&unicycle_problem(), &points(&UNICYCLE_PATH));
+    check_mu_norm(&quadrotor_problem(), &points(&QUADROTOR_PATH));
+}
+
+/// Seeded feasible perturbations of a hand-made path: `free(i)` says which control points move
+/// (and how), `count` paths, feasible per [`Problem::evaluate`].
+fn random_paths<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    base: &[SVector<f64, K>],
+    seed: u64,
+    count: usize,
+    perturb: impl Fn(&mut rand_chacha::ChaCha8Rng, &[SVector<f64, K>]) -> Vec<SVector<f64, K>>,
+) -> Vec<flatsense::problem::Evaluation>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut r = rng(seed);
+    let mut out = Vec::new();
+    for _ in 0..20_000 {
+        if out.len() == count {
+            break;
+        }
+        let path = perturb(&mut r, base);
+        if let Ok(e) = problem.evaluate(&rows(&path))
+            && e.feasible
+        {
+            out.push(e);
+        }
+    }
+    assert_eq!(out.len(), count, "too few feasible random paths");
+    out
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
+}
+
+/// Item 6: the relative difference of `lambda_min` of each AS-FL variant to AS over 20 random
+/// feasible paths per robot, printed as a table; asserts only that every Gramian is finite,
+/// symmetric and positive definite.
+#[test]
+fn as_fl_variants_against_as_on_random_paths() {
+    let unicycle = unicycle_problem();
+    let uni = random_paths(&unicycle, &points(&UNICYCLE_PATH), 61, 20, |r, base| {
+        // P1 fixed; P2 on the heading ray (-1, 0) at a random distance; P3..P6 perturbed
+        let mut p = base.to_vec();
+        p[1] = p[0] + SVector::from([-uniform(r, 0.5, 3.0), 0.0]);
+        for q in &mut p[2..] {
+            *q += SVector::from([uniform(r, -1.5, 1.5), uniform(r, -1.5, 1.5)]);
+        }
+        p
+    });
+    let quadrotor = quadrotor_problem();
+    let quad = random_paths(&quadrotor, &points(&QUADROTOR_PATH), 62, 20, |r, base| {
+        // P1..P4 fixed (start at rest, hover thrust); P5..P8 perturbed
+        let mut p = base.to_vec();
+        for q in &mut p[4..] {
+            *q += SVector::from([uniform(r, -1.0, 1.0), uniform(r, -1.0, 1.0)]);
+        }
+        p
+    });
+    println!("item 6: (lambda_min(method) - lambda_min(as)) / lambda_min(as) over 20 random feasible paths");
+    println!("  {:<10} {:<16} {:>10} {:>10} {:>10} {:>10}", "case", "method", "median", "min", "max", "max |.|");
+    for (case, paths) in [("unicycle", &uni), ("quadrotor", &quad)] {
+        for e in paths.iter() {
+            for (method, m) in &e.methods {
+                let n = m.gramian.len();
+                let g = DMatrix::from_fn(n, n, |i, j| m.gramian[i][j]);
+                assert!(g.iter().all(|x| x.is_finite()), "{case} {method}: non-finite Gramian");
+                assert!((&g - g.transpose()).amax() <= 1e-12 * g.amax(), "{case} {method}: not symmetric");
+                let lambda_min = SymmetricEigen::new(g).eigenvalues.min();
+                assert!(lambda_min > 0.0 && (lambda_min - m.lambda_min).abs() <= 1e-10 * lambda_min);
+                assert!(m.mu_norm.is_finite() && m.mu_norm > 0.0 && m.mu_norm <= m.lambda_min * (1.0 + 1e-14));
+            }
+        }
+        let mut reference: Vec<f64> = paths.iter().map(|e| e.methods[&Method::As].lambda_min).collect();
+        println!("  {case:<10} {:<16} {:>10.4} (median lambda_min, absolute)", "as", median(&mut reference));
+        for method in [Method::AsFl, Method::AsFlBrunovsky, Method::AsFlCorrected] {
+            let mut rel: Vec<f64> = paths
+                .iter()
+                .map(|e| {
+                    let a = e.methods[&Method::As].lambda_min;
+                    (e.methods[&method].lambda_min - a) / a
+                })
+                .collect();
+            let worst = rel.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let (lo, hi) = rel.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+            let med = median(&mut rel);
+            println!("  {case:<10} {:<16} {med:>10.4} {lo:>10.4} {hi:>10.4} {worst:>10.4}", method.name());
+        }
+    }
+}
+
+/// Item 7 for one robot: the gradient of `||G||_mu` through `Grad<W>` control points (every
+/// coordinate of every control point seeded, `W = K L`) against finite differences of the `f64`
+/// pipeline, for every method; and the gradient of every constraint.
+///
+/// The differences are central with steps `h` and `h / 2`, Richardson-extrapolated (error
+/// `O(h^4)`): the quadrotor's Gramian has `lambda_max / lambda_min ~ 3e7`, so rounding puts noise
+/// `~ eps lambda_max / h` on differences of its mu-norm and `h` cannot be small.
+fn check_gradients<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
+    problem: &Problem<M, N, K, NE>,
+    path: &[SVector<f64, K>],
+    h: f64,
+) where
+    M: FlatSystem<N, K, NE>,
+{
+    assert_eq!(W, K * path.len());
+    let seeded: Vec<SVector<Grad<W>, K>> =
+        path.iter().enumerate().map(|(i, p)| SVector::from_fn(|d, _| unit::<W>(p[d], K * i + d))).collect();
+    let mut sampler = problem.sampler();
+    let mut traj = Trajectory::<Grad<W>, N, K, NE>::new();
+    sampler.sample(&problem.model, &seeded, &mut traj).expect("regular");
+    let mut plain = Trajectory::<f64, N, K, NE>::new();
+    let mut evaluate = |p: &[SVector<f64, K>], method: Option<Method>, out: &mut Vec<f64>| {
+        sampler.sample(&problem.model, p, &mut plain).expect("regular");
+        match method {
+            Some(m) => {
+                let g = problem.gramian(m, &plain).expect("regular");
+                out.clear();
+                out.push(spectrum(&g, problem.mu).expect("positive definite").mu_norm);
+            }
+            None => problem.constraints(&plain, out),
+        }
+    };
+    // (f(x + step e_w) - f(x - step e_w)) / (2 step) of every output
+    let mut central = |w: usize, step: f64, method: Option<Method>| -> Vec<f64> {
+        let (mut plus, mut minus) = (Vec::new(), Vec::new());
+        let mut p = path.to_vec();
+        p[w / K][w % K] += step;
+        evaluate(&p, method, &mut plus);
+        p[w / K][w % K] -= 2.0 * step;
+        evaluate(&p, method, &mut minus);
+        plus.iter().zip(&minus).map(|(a, b)| (a - b) / (2.0 * step)).collect()
+    };
+    let mut differences = |method: Option<Method>| -> Vec<SVector<f64, W>> {
+        let mut columns: Vec<SVector<f64, W>> = Vec::new();
+        for w in 0..W {
+            let (coarse, fine) = (central(w, h, method), central(w, 0.5 * h, method));
+            columns.resize(coarse.len(), SVector::zeros());
+            for (c, (a, b)) in columns.iter_mut().zip(coarse.iter().zip(&fine)) {
+                c[w] = (4.0 * b - a) / 3.0;
+            }
+        }
+        columns
+    };
+    for method in Method::ALL {
+        let g = problem.gramian(method, &traj).expect("regular");
+        let (s, grad) = spectrum_with_gradient(&g, problem.mu).expect("positive definite");
+        let fd = differences(Some(method))[0];
+        let value = spectrum(&g.map(|x| x.value()), problem.mu).expect("positive definite").mu_norm;
+        assert!((s.mu_norm - value).abs() <= 1e-14 * value);
+        let scale = fd.amax();
+        assert!(scale > 1e-3, "{method}: the objective does not depend on the control points");
+        println!(
+            "item 7: {} {:<16} max |AD - FD| / max |FD| = {:.1e}",
+            problem.model.name(),
+            method.name(),
+            (grad - fd).amax() / scale
+        );
+        assert!(
+            (grad - fd).amax() <= 1e-5 * scale,
+            "{} {method}: gradient\n{grad}differs from central differences\n{fd}",
+            problem.model.name()
+        );
+    }
+    let mut duals = Vec::new();
+    problem.constraints(&traj, &mut duals);
+    let fd = differences(None);
+    assert_eq!(duals.len(), fd.len());
+    let kinds = problem.constraint_kinds();
+    let mut worst: f64 = 0.0;
+    for (i, (c, f)) in duals.iter().zip(&fd).enumerate() {
+        let ad = flatsense::real::derivative_of(c);
+        worst = worst.max((ad - f).amax() / (1e-2 + f.amax()));
+        assert!(
+            (ad - f).amax() <= 1e-7 + 1e-5 * f.amax(),
+            "{}: gradient of constraint {i} ({}) is\n{ad}central differences give\n{f}",
+            problem.model.name(),
+            problem.constraint_label(kinds[i].0, kinds[i].1)
+        );
+    }
+    println!(
+        "item 7: {} {} constraints, max |AD - FD| / (0.01 + max |FD|) = {worst:.1e}",
+        problem.model.name(),
+        fd.len()
+    );
+}
+
+#[test]
+fn objective_and_constraint_gradients_match_finite_differences() {
+    check_gradients::<_, 3, 2, 4, 12>(&unicycle_problem(), &points(&UNICYCLE_PATH), 1e-4);
+    check_gradients::<_, 6, 2, 8, 16>(&quadrotor_problem(), &points(&QUADROTOR_PATH), 1e-2);
+}
