@@ -259,9 +259,26 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
         k.clamp(1, spans) - 1
     }
 
-    /// `gamma^(j)(s)` for `j = 0..out.len()-1`.
+    /// The interior break within `tolerance` of `s`, if any (where derivatives of order `degree`
+    /// jump).
+    pub fn break_near(&self, s: f64, tolerance: f64) -> Option<f64> {
+        let inner = &self.breaks[1..self.breaks.len() - 1];
+        inner.iter().copied().find(|b| (s - b).abs() <= tolerance)
+    }
+
+    /// `gamma^(j)(s)` for `j = 0..out.len()-1` (right limits at the breaks).
     pub fn evaluate(&self, s: f64, out: &mut [SVector<T, K>]) {
+        self.evaluate_piece(self.piece(s), s, out);
+    }
+
+    /// Left limits `gamma^(j)(s-)`: at an interior break, the piece that ends there.
+    pub fn evaluate_left(&self, s: f64, out: &mut [SVector<T, K>]) {
         let k = self.piece(s);
+        let k = if k > 0 && s <= self.breaks[k] { k - 1 } else { k };
+        self.evaluate_piece(k, s, out);
+    }
+
+    fn evaluate_piece(&self, k: usize, s: f64, out: &mut [SVector<T, K>]) {
         let p1 = self.degree + 1;
         let c = &self.coeffs[k * p1..(k + 1) * p1];
         let x = T::cst(s - self.breaks[k]);

@@ -49,6 +49,10 @@ impl Horizon {
     }
 }
 
+/// Samples closer than this (in `s`) to a knot are taken to lie on it, so that the jump of the
+/// highest derivative is attributed to the right step.
+pub const KNOT_SNAP: f64 = 1e-12;
+
 /// Why flat jets could not be computed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TimingError {
@@ -104,17 +108,28 @@ pub struct Jets<T, const K: usize> {
     pub s: Vec<T>,
     /// total curve length `integral_0^1 ||gamma'||` (m; computed for every law)
     pub curve_length: T,
+    /// samples that fall on a spline knot, where `xi^(alpha)` jumps, with the left-limit jet
+    /// there (same layout as one jet of `values`)
+    pub left: Vec<(usize, Vec<SVector<T, K>>)>,
 }
 
 impl<T: Real, const K: usize> Jets<T, K> {
     /// Empty buffers, to be filled by [`flat_jets`].
     pub fn new() -> Self {
-        Self { order: 0, values: Vec::new(), s: Vec::new(), curve_length: T::zero() }
+        Self { order: 0, values: Vec::new(), s: Vec::new(), curve_length: T::zero(), left: Vec::new() }
     }
-    /// The jet `xi, xi', ..., xi^(r)` at half-step sample `j`.
+    /// The jet `xi, xi', ..., xi^(r)` at half-step sample `j` (right limit on a knot).
     pub fn at(&self, j: usize) -> &[SVector<T, K>] {
         let w = self.order + 1;
         &self.values[j * w..(j + 1) * w]
+    }
+
+    /// The left-limit jet at half-step sample `j` (equal to [`Self::at`] off the knots).
+    pub fn left_at(&self, j: usize) -> &[SVector<T, K>] {
+        match self.left.iter().find(|(i, _)| *i == j) {
+            Some((_, jet)) => jet,
+            None => self.at(j),
+        }
     }
 }
 
@@ -184,6 +199,7 @@ pub fn flat_jets<T: Real, const K: usize>(
     out.values.clear();
     out.values.resize(n * width, SVector::zeros());
     out.s.clear();
+    out.left.clear();
     let mut pp = Piecewise::new();
     spline.piecewise(points, &mut ws.basis, &mut pp);
     let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
@@ -193,11 +209,23 @@ pub fn flat_jets<T: Real, const K: usize>(
             let inv_t = 1.0 / horizon.duration;
             for j in 0..n {
                 let s = horizon.time(j) * inv_t;
+                let scaled = |g: &[SVector<T, K>]| {
+                    let mut scale = 1.0;
+                    g.iter()
+                        .map(|gm| {
+                            let v = *gm * T::cst(scale);
+                            scale *= inv_t;
+                            v
+                        })
+                        .collect::<Vec<_>>()
+                };
+                // a sample on a knot: right limit as the value, left limit kept apart
+                let s = pp.break_near(s, KNOT_SNAP).unwrap_or(s);
                 pp.evaluate(s, &mut g[..width]);
-                let mut scale = 1.0;
-                for (o, gm) in out.values[j * width..(j + 1) * width].iter_mut().zip(&g[..width]) {
-                    *o = *gm * T::cst(scale);
-                    scale *= inv_t;
+                out.values[j * width..(j + 1) * width].copy_from_slice(&scaled(&g[..width]));
+                if pp.break_near(s, 0.0).is_some() {
+                    pp.evaluate_left(s, &mut g[..width]);
+                    out.left.push((j, scaled(&g[..width])));
                 }
                 out.s.push(T::cst(s));
             }
@@ -228,6 +256,13 @@ pub fn flat_jets<T: Real, const K: usize>(
                 }
                 let jet = constant_speed_jet(&gs[..width], speed, order);
                 out.values[j * width..(j + 1) * width].copy_from_slice(&jet[..width]);
+                if pp.break_near(sj, KNOT_SNAP).is_some() {
+                    pp.evaluate_left(sj, &mut g[..width + 1]);
+                    for m in 0..width {
+                        gs[m] = g[m] + g[m + 1] * delta;
+                    }
+                    out.left.push((j, constant_speed_jet(&gs[..width], speed, order)[..width].to_vec()));
+                }
                 out.s.push(s_scalar);
             }
         }

@@ -57,6 +57,9 @@ pub struct Trajectory<T, const N: usize, const K: usize, const NE: usize> {
     pub input: Vec<SVector<T, K>>,
     /// the model's singularity margin
     pub margin: Vec<T>,
+    /// samples on a spline knot, where the highest flat derivative jumps: `(sample, u(t-),
+    /// u_e(t-))`, the left limits (the vectors above hold right limits)
+    pub left_limits: Vec<(usize, SVector<T, K>, SVector<T, K>)>,
 }
 
 /// Builds [`Trajectory`] values, holding the work memory (allocate once, sample many times).
@@ -156,6 +159,17 @@ impl Sampler {
             out.input.push(u);
             out.margin.push(margin);
         }
+        out.left_limits.clear();
+        for (j, jet) in &out.jets.left {
+            let qe = out.extended_state[*j];
+            let time = self.horizon.time(*j);
+            let ue = model.extended_input(&qe, &jet[r]).ok_or(TrajectoryError::Singular {
+                sample: *j,
+                time,
+                value: out.margin[*j].value(),
+            })?;
+            out.left_limits.push((*j, model.physical_input(&qe, &ue), ue));
+        }
         Ok(())
     }
 }
@@ -173,7 +187,23 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> Trajectory<T, N, 
             state: Vec::new(),
             input: Vec::new(),
             margin: Vec::new(),
+            left_limits: Vec::new(),
         }
+    }
+
+    /// The physical input at sample `j` as the end of a step: the left limit on a knot.
+    pub fn input_left(&self, j: usize) -> &SVector<T, K> {
+        self.left_limits.iter().find(|l| l.0 == j).map_or(&self.input[j], |l| &l.1)
+    }
+
+    /// The extended input at sample `j` as the end of a step: the left limit on a knot.
+    pub fn extended_input_left(&self, j: usize) -> &SVector<T, K> {
+        self.left_limits.iter().find(|l| l.0 == j).map_or(&self.extended_input[j], |l| &l.2)
+    }
+
+    /// Whether the inputs jump at sample `j`.
+    pub fn jumps_at(&self, j: usize) -> bool {
+        self.left_limits.iter().any(|l| l.0 == j)
     }
 
     /// Number of half-step samples `2N + 1`.

@@ -199,19 +199,22 @@ fn execution_reproduces_a_smooth_plan_to_rk4_accuracy() {
 }
 
 #[test]
-fn execution_of_the_example_paths_has_first_order_knot_errors() {
+fn execution_of_the_example_paths_handles_the_knots() {
     // The highest flat derivative of a B-spline jumps at its interior knots (unicycle: omega;
-    // quadrotor: torque), and RK4 with inputs at a step's start, middle and end then commits an
-    // O(dT) error in each step holding a knot: mm, not 1e-6 m, at dT = 0.1.
+    // quadrotor: torque). Under the uniform law the quadrotor's knots fall on samples, and the
+    // trajectory's left limits make the step ending there use the input of the piece it lies in:
+    // RK4 stays fourth order. Under the constant-speed law the unicycle's knots fall inside steps,
+    // whose O(dT) local error leaves mm at dT = 0.1.
     let (problem, traj) = unicycle();
     let error = execution_error(&problem.model, &traj);
     assert!(error < 1e-2, "unicycle execution error {error:e}");
     let (problem, traj) = quadrotor();
+    assert!(!traj.left_limits.is_empty(), "the quadrotor's knots lie on samples");
     let coarse = execution_error(&problem.model, &traj);
     let half = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_PATH), 0.05);
     let fine = execution_error(&problem.model, &half);
     let ratio = coarse / fine;
-    assert!(coarse < 5e-2 && (1.8..2.2).contains(&ratio), "quadrotor: {coarse:e} at dT = 0.1, ratio {ratio}");
+    assert!(coarse < 1e-7 && ratio > 8.0, "quadrotor: {coarse:e} at dT = 0.1, ratio {ratio}");
 }
 
 #[test]

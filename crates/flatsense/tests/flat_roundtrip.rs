@@ -83,7 +83,8 @@ where
     let mut q = traj.state[0];
     let mut worst: f64 = 0.0;
     for i in 0..horizon.steps {
-        let inputs = [&traj.input[2 * i], &traj.input[2 * i + 1], &traj.input[2 * i + 2]];
+        // a step ending on a knot uses the left limit of the input there
+        let inputs = [&traj.input[2 * i], &traj.input[2 * i + 1], traj.input_left(2 * i + 2)];
         q = rk4_step(model, &q, inputs, step);
         let planned = traj.state[2 * i + 2];
         for c in 0..N {
@@ -130,8 +131,10 @@ fn planned_inputs_reproduce_planned_states_at_fourth_order_on_smooth_curves() {
 }
 
 /// On the shipped splines (degree 2 and 4 with interior knots) an input component jumps at every
-/// knot (unicycle `omega ~ xi''`, quadrotor `tau ~ xi''''`), and RK4 sampling a jump converges
-/// at first order only: the error still vanishes with `dT` but at rate 2 per halving.
+/// knot (unicycle `omega ~ xi''`, quadrotor `tau ~ xi''''`). The quadrotor's knots (uniform law,
+/// t = 2.5, 5, 7.5 s) are sample times: with the left limit at the end of the step that reaches a
+/// knot, RK4 stays fourth order. The unicycle's knots (constant-speed law) fall inside steps: a
+/// step holding a jump has an O(dT) error, so the error vanishes at first order only.
 #[test]
 fn planned_inputs_reproduce_planned_states_on_the_shipped_splines() {
     let unicycle = unicycle_problem();
@@ -147,35 +150,11 @@ fn planned_inputs_reproduce_planned_states_on_the_shipped_splines() {
     // the unicycle's knots fall anywhere in a step, so its errors are not monotone; they vanish
     assert!(e_uni.iter().all(|e| *e < 1e-2), "{}", sci(&e_uni));
     assert!(e_uni[4] < 0.5 * e_uni[0], "{}", sci(&e_uni));
-    // the quadrotor's knots (t = 2.5, 5, 7.5 s) are sample times: exactly first order
-    for w in e_quad.windows(2) {
-        assert!((1.8..2.2).contains(&(w[0] / w[1])), "{}", sci(&e_quad));
+    // the quadrotor: fourth order
+    assert!(e_quad[0] < 1e-6, "{}", sci(&e_quad));
+    for w in e_quad.windows(2).take(2) {
+        assert!(w[0] / w[1] > 8.0, "{}", sci(&e_quad));
     }
-    // the cause: a knot sample holds the input of the piece after the knot, which is wrong for the
-    // step that ends there. Taking the left limit at step ends restores fourth order.
-    let one_sided = STEPS.map(|dt| {
-        let horizon = Horizon::new(10.0, dt);
-        // s = t / T' with T' slightly off T puts the knot samples just before / after the knots
-        let sample = |scale: f64| {
-            let h = Horizon { duration: horizon.duration * scale, ..horizon };
-            let mut traj = Trajectory::new();
-            Sampler::new(quadrotor.spline.clone(), quadrotor.law, h, 4)
-                .sample(&quadrotor.model, &points(&QUADROTOR_PATH), &mut traj)
-                .expect("regular");
-            traj
-        };
-        let (left, right) = (sample(1.0 + 1e-13), sample(1.0 - 1e-13));
-        let mut q = right.state[0];
-        let mut worst: f64 = 0.0;
-        for i in 0..horizon.steps {
-            let inputs = [&right.input[2 * i], &right.input[2 * i + 1], &left.input[2 * i + 2]];
-            q = rk4_step(&quadrotor.model, &q, inputs, dt);
-            worst = worst.max((q - right.state[2 * i + 2]).amax());
-        }
-        worst
-    });
-    println!("  quadrotor, left limits at step ends:  {} (dT = {STEPS:?})", sci(&one_sided));
-    assert!(one_sided[0] < 1e-6 && one_sided[0] / one_sided[1] > 8.0 && one_sided[1] / one_sided[2] > 8.0);
 }
 
 #[test]

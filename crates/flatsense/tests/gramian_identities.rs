@@ -98,13 +98,14 @@ where
         let traj = sample(problem, &problem.spline, dt, path);
         let steps = traj.horizon.steps;
         let quadrature = brunovsky_quadrature(&problem.model, &info, &traj).expect("regular");
-        let from_zero = integrate_information(SMatrix::zeros(), steps, dt, &dense_pattern(NE), |j| {
+        let from_zero = integrate_information(SMatrix::zeros(), steps, dt, &dense_pattern(NE), &[], |j, _| {
             (ab, eta_measurement(&info, &traj, j))
         });
         let j0 = problem.model.eta_jacobian(&traj.eta[0]);
         let prior = j0.transpose() * info.extended_prior * j0;
-        let from_prior =
-            integrate_information(prior, steps, dt, &dense_pattern(NE), |j| (ab, eta_measurement(&info, &traj, j)));
+        let from_prior = integrate_information(prior, steps, dt, &dense_pattern(NE), &[], |j, _| {
+            (ab, eta_measurement(&info, &traj, j))
+        });
         let delta = -traj.horizon.time(traj.last());
         // exp(A_b delta) by its series, finite since A_b is nilpotent
         let (mut phi, mut term) = (SMatrix::<f64, NE, NE>::identity(), SMatrix::<f64, NE, NE>::identity());

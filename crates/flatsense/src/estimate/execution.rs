@@ -58,7 +58,7 @@ where
     truth.push(q0);
     let mut q = q0;
     for i in 0..steps {
-        q = rk4_step(model, &q, &traj.input[2 * i], &traj.input[2 * i + 1], &traj.input[2 * i + 2], dt);
+        q = rk4_step(model, &q, &traj.input[2 * i], &traj.input[2 * i + 1], traj.input_left(2 * i + 2), dt);
         truth.push(q);
     }
     truth
@@ -182,7 +182,7 @@ where
     let dt = traj.horizon.step;
     for (i, z) in measurements.iter().enumerate() {
         let u = &traj.input;
-        ekf.predict(&problem.model, &u[2 * i], &u[2 * i + 1], &u[2 * i + 2], dt)?;
+        ekf.predict(&problem.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
         ekf.update(&problem.info.sensor, z)?;
     }
     Ok(ekf)
@@ -210,7 +210,7 @@ where
     let dt = traj.horizon.step;
     for (i, z) in measurements.iter().enumerate() {
         let ue = &traj.extended_input;
-        filter.predict(&problem.model, &ue[2 * i], &ue[2 * i + 1], &ue[2 * i + 2], dt)?;
+        filter.predict(&problem.model, &ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2), dt)?;
         filter.update(&problem.model, &problem.info.sensor, z)?;
     }
     Ok(filter)

@@ -148,10 +148,17 @@ pub fn extended_gramian<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
+    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
     let mut failure = None;
-    let g =
-        integrate_information(info.extended_prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), |j| {
-            let ue = traj.extended_input[j].map(DualVec::<f64, Const<NE>>::from_re);
+    let g = integrate_information(
+        info.extended_prior,
+        traj.horizon.steps,
+        traj.horizon.step,
+        &dense_pattern(NE),
+        &jumps,
+        |j, left| {
+            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+            let ue = ue.map(DualVec::<f64, Const<NE>>::from_re);
             let a = jacobian(|qe| model.extended_dynamics(&qe, &ue), &traj.extended_state[j]).1;
             let mut w = SMatrix::<f64, NE, NE>::zeros();
             let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
@@ -162,7 +169,8 @@ where
                 }
             }
             (a, w)
-        });
+        },
+    );
     failure.map_or(Ok(g), Err)
 }
 
@@ -181,35 +189,38 @@ where
     let j0 = model.eta_jacobian(&traj.eta[0]);
     let prior = congruence(&j0, &info.extended_prior);
     let mut failure = None;
-    let g = integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), |j| {
-        let ue = traj.extended_input[j].map(DualVec::<f64, Const<NE>>::from_re);
-        let dv = jacobian(
-            |e| {
-                let qe = model.eta_to_extended(&e);
-                let (em, gamma) = model.decoupling(&qe);
-                em * ue + gamma
-            },
-            &traj.eta[j],
-        )
-        .1;
-        let mut a = SMatrix::<f64, NE, NE>::zeros();
-        for i in 0..NE - K {
-            a[(i, i + K)] = 1.0;
-        }
-        for r in 0..K {
-            for c in 0..NE {
-                a[(NE - K + r, c)] = dv[(r, c)];
+    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
+    let g =
+        integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), &jumps, |j, left| {
+            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+            let ue = ue.map(DualVec::<f64, Const<NE>>::from_re);
+            let dv = jacobian(
+                |e| {
+                    let qe = model.eta_to_extended(&e);
+                    let (em, gamma) = model.decoupling(&qe);
+                    em * ue + gamma
+                },
+                &traj.eta[j],
+            )
+            .1;
+            let mut a = SMatrix::<f64, NE, NE>::zeros();
+            for i in 0..NE - K {
+                a[(i, i + K)] = 1.0;
             }
-        }
-        let w = match eta_measurement_information(model, info, traj, j) {
-            Ok((jp, w)) => congruence(&jp, &w),
-            Err(e) => {
-                failure.get_or_insert(e);
-                SMatrix::zeros()
+            for r in 0..K {
+                for c in 0..NE {
+                    a[(NE - K + r, c)] = dv[(r, c)];
+                }
             }
-        };
-        (a, w)
-    });
+            let w = match eta_measurement_information(model, info, traj, j) {
+                Ok((jp, w)) => congruence(&jp, &w),
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    SMatrix::zeros()
+                }
+            };
+            (a, w)
+        });
     if let Some(e) = failure {
         return Err(e);
     }

@@ -33,32 +33,33 @@ fn rate<T: Real, const D: usize>(
 
 /// Integrates the information ODE over `steps` RK4 steps of `h` from `prior`.
 ///
-/// `coefficients(j)` returns `(A, Q)` at half-step sample `j` (`t = j h / 2`); it is called once
-/// per sample, in increasing order. `pattern` lists the entries of `A` that may be non-zero
-/// (use [`dense_pattern`] when unknown).
+/// `coefficients(j, left)` returns `(A, Q)` at half-step sample `j` (`t = j h / 2`), as the end
+/// of a step when `left` (the left limit where the inputs jump); it is called once per sample in
+/// increasing order, twice (left, then right) at the samples listed in `jumps`. `pattern` lists
+/// the entries of `A` that may be non-zero (use [`dense_pattern`] when unknown).
 pub fn integrate_information<T: Real, const D: usize>(
     prior: SMatrix<T, D, D>,
     steps: usize,
     h: f64,
     pattern: &[(usize, usize)],
-    mut coefficients: impl FnMut(usize) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
+    jumps: &[usize],
+    mut coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
 ) -> SMatrix<T, D, D> {
     let mut g = prior;
-    let (mut a0, mut q0) = coefficients(0);
+    let (mut a0, mut q0) = coefficients(0, false);
     let half = T::cst(0.5 * h);
     let full = T::cst(h);
     let sixth = T::cst(h / 6.0);
     let two = T::cst(2.0);
     for i in 0..steps {
-        let (a1, q1) = coefficients(2 * i + 1);
-        let (a2, q2) = coefficients(2 * i + 2);
+        let (a1, q1) = coefficients(2 * i + 1, false);
+        let (a2, q2) = coefficients(2 * i + 2, true);
         let k1 = rate(&a0, pattern, &g, &q0);
         let k2 = rate(&a1, pattern, &(g + k1 * half), &q1);
         let k3 = rate(&a1, pattern, &(g + k2 * half), &q1);
         let k4 = rate(&a2, pattern, &(g + k3 * full), &q2);
         g += (k1 + (k2 + k3) * two + k4) * sixth;
-        a0 = a2;
-        q0 = q2;
+        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { (a2, q2) };
     }
     g
 }

@@ -53,9 +53,11 @@ where
 {
     let mut failure = None;
     let h = traj.horizon.step;
-    let g = integrate_information(info.prior.map(T::cst), traj.horizon.steps, h, pattern, |j| {
+    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
+    let g = integrate_information(info.prior.map(T::cst), traj.horizon.steps, h, pattern, &jumps, |j, left| {
         let q = &traj.state[j];
-        let a = model.dynamics_jacobian(q, &traj.input[j]);
+        let u = if left { traj.input_left(j) } else { &traj.input[j] };
+        let a = model.dynamics_jacobian(q, u);
         let w = match state_measurement_information(info, q, j, traj.horizon.time(j)) {
             Ok(w) => w,
             Err(e) => {

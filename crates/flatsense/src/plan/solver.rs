@@ -2,6 +2,7 @@
 //! AUGLAG+SLSQP selectable), so that another backend (a pure-Rust one) can be added.
 
 use super::status::Status;
+use crate::problem::FEASIBILITY_TOLERANCE;
 use crate::scenario::{Algorithm, SolverConfig};
 use std::cell::RefCell;
 use std::time::Instant;
@@ -68,6 +69,9 @@ struct Shared<'a> {
     message: Option<String>,
     cached_x: Vec<f64>,
     cached: Option<f64>,
+    /// objective scale `1 / |f(x0)|`: SLSQP starts from an identity Hessian, so an unscaled
+    /// objective of ~100 with gradients of ~10 per metre would first jump ~10 m
+    scale: f64,
 }
 
 impl Shared<'_> {
@@ -108,7 +112,36 @@ fn algorithm(a: Algorithm) -> nlopt::Algorithm {
 }
 
 impl NlpSolver for NloptSolver {
+    /// Runs NLopt on the raw objective; when that ends without improving on the start (SLSQP's
+    /// first quasi-Newton step from an identity Hessian can overshoot into a region it does not
+    /// come back from), runs once more from the best point with the objective scaled to 10 at
+    /// the start (shorter first steps), and keeps the better result. Evaluations and time add up.
     fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
+        let first = self.solve_scaled(nlp, x0, None);
+        let f0 = first.initial_objective;
+        let stalled = first.outcome.objective.is_nan() || first.outcome.objective <= f0 + 1e-3 * f0.abs();
+        if !stalled || !f0.is_finite() || f0 == 0.0 || first.outcome.status == Status::Infeasible {
+            return first.outcome;
+        }
+        let second = self.solve_scaled(nlp, &first.outcome.x, Some(10.0 / f0.abs()));
+        let (evaluations, seconds) =
+            (first.outcome.evaluations + second.outcome.evaluations, first.outcome.seconds + second.outcome.seconds);
+        let mut best =
+            if second.outcome.objective > first.outcome.objective { second.outcome } else { first.outcome.clone() };
+        best.evaluations = evaluations;
+        best.seconds = seconds;
+        best.message = best.message.or(first.outcome.message);
+        best
+    }
+}
+
+struct Attempt {
+    outcome: SolveOutcome,
+    initial_objective: f64,
+}
+
+impl NloptSolver {
+    fn solve_scaled(&self, nlp: &mut dyn Nlp, x0: &[f64], scale: Option<f64>) -> Attempt {
         let start = Instant::now();
         let n = nlp.dimension();
         let m = nlp.constraint_count();
@@ -116,7 +149,9 @@ impl NlpSolver for NloptSolver {
         let tolerance = self.settings.constraint_tolerance.max(1e-12);
         let shared = RefCell::new(Shared {
             nlp,
-            tolerance,
+            // a point counts as feasible (for the best point returned) within the library's
+            // feasibility tolerance; NLopt works to the tighter solver.constraint_tolerance
+            tolerance: tolerance.max(FEASIBILITY_TOLERANCE),
             constraints: vec![0.0; m],
             gradient: vec![0.0; n],
             jacobian: vec![0.0; n * m],
@@ -125,6 +160,7 @@ impl NlpSolver for NloptSolver {
             message: None,
             cached_x: Vec::new(),
             cached: None,
+            scale: 1.0,
         });
         // NLopt minimises -f; a point that cannot be evaluated returns +inf, which SLSQP's line
         // search rejects.
@@ -133,11 +169,14 @@ impl NlpSolver for NloptSolver {
             let value = s.at(x);
             if let Some(g) = grad {
                 match value {
-                    Some(_) => g.iter_mut().zip(&s.gradient).for_each(|(o, v)| *o = -v),
+                    Some(_) => {
+                        let scale = s.scale;
+                        g.iter_mut().zip(&s.gradient).for_each(|(o, v)| *o = -v * scale)
+                    }
                     None => g.fill(0.0),
                 }
             }
-            value.map_or(f64::INFINITY, |f| -f)
+            value.map_or(f64::INFINITY, |f| -f * s.scale)
         };
         let constraint = |out: &mut [f64], x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| {
             let mut s = s.borrow_mut();
@@ -161,6 +200,11 @@ impl NlpSolver for NloptSolver {
         for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
             *v = v.clamp(*lo, *hi);
         }
+        let initial_objective = {
+            let mut s = shared.borrow_mut();
+            s.scale = scale.unwrap_or(1.0);
+            s.at(&x).unwrap_or(f64::NAN)
+        };
         // setting options only fails on invalid arguments, which validated settings exclude
         let _ = opt.set_lower_bounds(&lower);
         let _ = opt.set_upper_bounds(&upper);
@@ -202,7 +246,7 @@ impl NlpSolver for NloptSolver {
                 (Status::Infeasible, x, f, v)
             }
         };
-        SolveOutcome {
+        let outcome = SolveOutcome {
             status,
             x,
             objective,
@@ -210,6 +254,7 @@ impl NlpSolver for NloptSolver {
             evaluations: s.evaluations,
             seconds: start.elapsed().as_secs_f64(),
             message: s.message,
-        }
+        };
+        Attempt { outcome, initial_objective }
     }
 }

@@ -1,0 +1,65 @@
+//! Prints every evaluation of one solve (objective, largest constraint value).
+//!
+//! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6`
+
+use flatsense::gramian::Method;
+use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, Nlp, NlpSolver};
+use flatsense::problem::AnyProblem;
+use flatsense::scenario::Scenario;
+use flatsense::with_problem;
+
+struct Logged<'a, 'p, M, const N: usize, const K: usize, const NE: usize>(&'a mut Evaluator<'p, M, N, K, NE>);
+
+impl<M: flatsense::model::FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Nlp
+    for Logged<'_, '_, M, N, K, NE>
+{
+    fn dimension(&self) -> usize {
+        self.0.decision().len()
+    }
+    fn constraint_count(&self) -> usize {
+        self.0.constraint_count()
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.0.decision().lower.clone(), self.0.decision().upper.clone())
+    }
+    fn evaluate(&mut self, x: &[f64], c: &mut [f64], d: Option<(&mut [f64], &mut [f64])>) -> Result<f64, String> {
+        let r = match d {
+            Some((g, j)) => {
+                let r = self.0.evaluate_with_gradient(x, g, j);
+                if let Ok(s) = &r {
+                    println!("  grad norm {:.3e} at f = {:.4}", g.iter().map(|v| v * v).sum::<f64>().sqrt(), s.mu_norm);
+                }
+                r
+            }
+            None => self.0.evaluate(x),
+        };
+        match r {
+            Ok(s) => {
+                c.copy_from_slice(self.0.constraints());
+                let (i, v) = c.iter().enumerate().fold((0, f64::MIN), |a, (i, &v)| if v > a.1 { (i, v) } else { a });
+                println!("f = {:.6} max g = {v:.3e} (constraint {i})", s.mu_norm);
+                Ok(s.mu_norm)
+            }
+            Err(e) => {
+                println!("error: {e}");
+                Err(e.to_string())
+            }
+        }
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let scenario = Scenario::load(args.get(1).map_or("unicycle", |s| s))?;
+    let method: Method = args.get(2).map_or("as", |s| s).parse()?;
+    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let problem = AnyProblem::from_scenario(&scenario)?;
+    with_problem!(&problem, |p| {
+        let x0 = p.initial_decision(InitialGuess::Random { seed, index: 0 })?;
+        let mut ev = Evaluator::new(p, method);
+        let solver = NloptSolver { settings: scenario.solver.clone() };
+        let o = solver.solve(&mut Logged(&mut ev), &x0);
+        println!("{:?} {} evals, f = {}", o.status, o.evaluations, o.objective);
+    });
+    Ok(())
+}
