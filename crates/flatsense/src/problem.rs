@@ -255,11 +255,14 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         }
     }
 
-    /// The constraints `g <= 0` of Problem 1 (in constraint units), at the measurement times
-    /// `t_0..t_N`, in the order of [`Problem::constraint_kinds`].
+    /// The constraints `g <= 0` of Problem 1 (in constraint units), at every half-step sample
+    /// `t = j dT / 2` (the measurement times and the RK4 midpoints, i.e. every input the robot
+    /// receives), in the order of [`Problem::constraint_kinds`]. Checking the midpoints too
+    /// matters: constrained only at `t_i`, the optimiser can hide a near-cusp of the curve (a turn
+    /// in place, `omega` in the thousands of rad/s) between two samples.
     pub fn constraints<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, out: &mut Vec<T>) {
         out.clear();
-        for j in (0..traj.len()).step_by(2) {
+        for j in 0..traj.len() {
             let (q, u) = (&traj.state[j], &traj.input[j]);
             for &(c, lo, hi) in &self.state_bounds {
                 out.push(T::cst(lo) - q[c]);
@@ -276,10 +279,10 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         }
     }
 
-    /// What each entry of [`Problem::constraints`] bounds, with its measurement index.
+    /// What each entry of [`Problem::constraints`] bounds, with its half-step sample index.
     pub fn constraint_kinds(&self) -> Vec<(ConstraintKind, usize)> {
         let mut out = Vec::new();
-        for i in 0..=self.horizon.steps {
+        for i in 0..self.horizon.samples() {
             for &(c, _, _) in &self.state_bounds {
                 out.push((ConstraintKind::StateLower(c), i));
                 out.push((ConstraintKind::StateUpper(c), i));
@@ -291,14 +294,15 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             out.push((ConstraintKind::Singularity, i));
         }
         if matches!(self.law, TimingLaw::ConstantSpeed { .. }) {
-            out.push((ConstraintKind::CurveLength, self.horizon.steps));
+            out.push((ConstraintKind::CurveLength, self.horizon.samples() - 1));
         }
         out
     }
 
-    /// A readable name of constraint `index` (`"bounds.state.x upper at t = 3.20 s"`).
+    /// A readable name of a constraint at half-step sample `sample`
+    /// (`"bounds.state.x upper at t = 3.20 s"`).
     pub fn constraint_label(&self, kind: ConstraintKind, sample: usize) -> String {
-        let t = sample as f64 * self.horizon.step;
+        let t = self.horizon.time(sample);
         match kind {
             ConstraintKind::StateLower(c) => format!("bounds.state.{} lower at t = {t:.2} s", self.state_names[c]),
             ConstraintKind::StateUpper(c) => format!("bounds.state.{} upper at t = {t:.2} s", self.state_names[c]),

@@ -279,7 +279,7 @@ fn solve_arc_length_parameters<const K: usize>(
 ) -> Result<(), TimingError> {
     s_out.clear();
     s_out.push(0.0);
-    let mut d = [SVector::<f64, K>::zeros(); 2];
+    let mut d = [SVector::<f64, K>::zeros(); 3];
     let (mut s, mut length) = (0.0, 0.0);
     for j in 1..horizon.samples() {
         let target = speed * horizon.time(j);
@@ -289,20 +289,27 @@ fn solve_arc_length_parameters<const K: usize>(
         if speed_s.is_nan() || speed_s <= 1e-12 {
             return Err(TimingError::ZeroParametricSpeed { time, s });
         }
+        // second-order predictor of s(t): s' = c / |g'|, s'' = -c^2 (g'.g'') / |g'|^4
+        let dc = target - length;
         let start = s;
-        let mut next = s + (target - length) / speed_s;
+        let mut next = s + dc / speed_s - 0.5 * dc * dc * d[1].dot(&d[2]) / speed_s.powi(4);
+        if next <= start {
+            next = s + dc / speed_s;
+        }
         let mut piece = 0.0;
         for _ in 0..50 {
             piece = arc_length(pp, start, next);
             let residual = length + piece - target;
-            pp.evaluate(next, &mut d);
+            pp.evaluate(next, &mut d[..2]);
             let slope = d[1].norm();
             if slope.is_nan() || slope <= 1e-12 || next < start {
                 return Err(TimingError::ZeroParametricSpeed { time, s: next });
             }
             let step = residual / slope;
             next -= step;
-            if step.abs() < 1e-15 * (1.0 + next.abs()) {
+            if step.abs() < 1e-13 * (1.0 + next.abs()) {
+                // the last Newton step is below 1e-13: the residual after it is ~1e-26
+                piece -= residual;
                 break;
             }
         }

@@ -31,6 +31,7 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
 struct PassBuffers<const N: usize, const K: usize, const NE: usize> {
     w4: PassBuffer<4, N, K, NE>,
     w8: PassBuffer<8, N, K, NE>,
+    w10: PassBuffer<10, N, K, NE>,
     w12: PassBuffer<12, N, K, NE>,
     w16: PassBuffer<16, N, K, NE>,
 }
@@ -48,10 +49,11 @@ impl<const N: usize, const K: usize, const NE: usize> PassBuffers<N, K, NE> {
         let any: &mut dyn Any = match W {
             4 => &mut self.w4,
             8 => &mut self.w8,
+            10 => &mut self.w10,
             12 => &mut self.w12,
             _ => &mut self.w16,
         };
-        any.downcast_mut().expect("pass widths are 4, 8, 12 or 16")
+        any.downcast_mut().expect("pass widths are 4, 8, 10, 12 or 16")
     }
 }
 
@@ -134,7 +136,8 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             let s = match remaining {
                 0..=4 => self.pass::<4>(x, offset, gradient, jacobian)?,
                 5..=8 => self.pass::<8>(x, offset, gradient, jacobian)?,
-                9..=12 => self.pass::<12>(x, offset, gradient, jacobian)?,
+                9..=10 => self.pass::<10>(x, offset, gradient, jacobian)?,
+                11..=12 => self.pass::<12>(x, offset, gradient, jacobian)?,
                 _ => self.pass::<16>(x, offset, gradient, jacobian)?,
             };
             spectrum = Some(s);
