@@ -25,14 +25,7 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    jacobian(
-        |e| {
-            let qe = model.eta_to_extended(&e);
-            SVector::<_, 2>::new(qe[0], qe[1])
-        },
-        eta,
-    )
-    .1
+    jacobian(|e| model.position_of_eta(&e), eta).1
 }
 
 /// `H_eta^T W H_eta` at half-step sample `j`.

@@ -50,18 +50,38 @@ pub fn integrate_information<T: Real, const D: usize>(
     let half = T::cst(0.5 * h);
     let full = T::cst(h);
     let sixth = T::cst(h / 6.0);
-    let two = T::cst(2.0);
+    let third = T::cst(h / 3.0);
     for i in 0..steps {
         let (a1, q1) = coefficients(2 * i + 1, false);
         let (a2, q2) = coefficients(2 * i + 2, true);
         let k1 = rate(&a0, pattern, &g, &q0);
-        let k2 = rate(&a1, pattern, &(g + k1 * half), &q1);
-        let k3 = rate(&a1, pattern, &(g + k2 * half), &q1);
-        let k4 = rate(&a2, pattern, &(g + k3 * full), &q2);
-        g += (k1 + (k2 + k3) * two + k4) * sixth;
+        let k2 = rate(&a1, pattern, &symmetric_axpy(&g, &k1, half), &q1);
+        let k3 = rate(&a1, pattern, &symmetric_axpy(&g, &k2, half), &q1);
+        let k4 = rate(&a2, pattern, &symmetric_axpy(&g, &k3, full), &q2);
+        // g += h/6 (k1 + 2 k2 + 2 k3 + k4), on the upper triangle then mirrored
+        for r in 0..D {
+            for c in r..D {
+                let v = g[(r, c)] + (k1[(r, c)] + k4[(r, c)]) * sixth + (k2[(r, c)] + k3[(r, c)]) * third;
+                g[(r, c)] = v;
+                g[(c, r)] = v;
+            }
+        }
         (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { (a2, q2) };
     }
     g
+}
+
+/// `g + alpha k` for symmetric `g`, `k` (upper triangle computed, then mirrored).
+fn symmetric_axpy<T: Real, const D: usize>(g: &SMatrix<T, D, D>, k: &SMatrix<T, D, D>, alpha: T) -> SMatrix<T, D, D> {
+    let mut out = *g;
+    for r in 0..D {
+        for c in r..D {
+            let v = g[(r, c)] + k[(r, c)] * alpha;
+            out[(r, c)] = v;
+            out[(c, r)] = v;
+        }
+    }
+    out
 }
 
 /// Every entry of a `D x D` matrix.

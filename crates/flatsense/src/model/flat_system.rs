@@ -74,6 +74,14 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
     /// unit of the scenario's `bounds.singularity_margin`.
     fn singularity_margin<T: Real>(&self, qe: &SVector<T, NE>) -> T;
 
+    /// The sensed planar position `(x, y)` (the first two components of `F_eta^-1(eta)`) as a
+    /// function of `eta`. Override it when it is cheaper than the whole inverse map (the flat output
+    /// is often the position itself): the Brunovsky Gramians differentiate it at every sample.
+    fn position_of_eta<T: Real>(&self, eta: &SVector<T, NE>) -> SVector<T, 2> {
+        let qe = self.eta_to_extended(eta);
+        SVector::<T, 2>::new(qe[0], qe[1])
+    }
+
     /// Indices of state components that are angles (wrapped when errors are measured).
     fn angle_components(&self) -> &'static [usize] {
         &[]

@@ -91,6 +91,11 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         qe[6]
     }
 
+    /// The flat output is the position.
+    fn position_of_eta<T: Real>(&self, eta: &SVector<T, 8>) -> SVector<T, 2> {
+        SVector::<T, 2>::new(eta[0], eta[1])
+    }
+
     fn angle_components(&self) -> &'static [usize] {
         &[4]
     }

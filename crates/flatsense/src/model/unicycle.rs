@@ -46,6 +46,11 @@ impl FlatSystem<3, 2, 4> for Unicycle {
         qe[3]
     }
 
+    /// The flat output is the position.
+    fn position_of_eta<T: Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 2> {
+        SVector::<T, 2>::new(eta[0], eta[1])
+    }
+
     fn angle_components(&self) -> &'static [usize] {
         &[2]
     }
