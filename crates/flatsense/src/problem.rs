@@ -16,6 +16,10 @@ use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::collections::BTreeMap;
 
+/// Largest control-point coordinate accepted in a plan, m (beyond it the curve's derivatives
+/// would overflow long before any scenario makes sense).
+pub const MAX_COORDINATE: f64 = 1e9;
+
 /// A path is called feasible when every constraint holds to this tolerance (constraint units).
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
 
@@ -344,6 +348,12 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
                 }
                 if let Some(x) = p.iter().find(|x| !x.is_finite()) {
                     return Err(invalid(&format!("control_points[{i}]"), format!("= {x} is not finite")));
+                }
+                if let Some(x) = p.iter().find(|x| x.abs() > MAX_COORDINATE) {
+                    return Err(invalid(
+                        &format!("control_points[{i}]"),
+                        format!("has the coordinate {x:e} m, beyond the {MAX_COORDINATE:e} m supported"),
+                    ));
                 }
                 Ok(SVector::from_iterator(p.iter().copied()))
             })

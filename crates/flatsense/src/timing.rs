@@ -64,6 +64,12 @@ pub enum TimingError {
         /// curve parameter
         s: f64,
     },
+    /// The curve's derivatives overflow (control points far beyond any plausible size).
+    #[error("the curve's derivatives are not finite at t = {time:.3} s (control points too large?)")]
+    NonFinite {
+        /// time, s
+        time: f64,
+    },
     /// The requested jet order exceeds what is supported.
     #[error("jet order {order} exceeds the supported maximum {max}")]
     OrderTooHigh {
@@ -142,6 +148,9 @@ impl<T: Real, const K: usize> Default for Jets<T, K> {
 /// `integral_a^b ||gamma'(sigma)|| d sigma` (`a <= b`), split at the breaks of the piecewise form
 /// (where `gamma'` has kinks).
 fn arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, a: f64, b: f64) -> T {
+    if !(a.is_finite() && b.is_finite()) {
+        return T::cst(f64::NAN);
+    }
     let mut total = T::zero();
     let mut lo = a;
     let mut d = [SVector::<T, K>::zeros(); 2];
@@ -286,7 +295,10 @@ fn solve_arc_length_parameters<const K: usize>(
         let time = horizon.time(j);
         pp.evaluate(s, &mut d);
         let speed_s = d[1].norm();
-        if speed_s.is_nan() || speed_s <= 1e-12 {
+        if !speed_s.is_finite() {
+            return Err(TimingError::NonFinite { time });
+        }
+        if speed_s <= 1e-12 {
             return Err(TimingError::ZeroParametricSpeed { time, s });
         }
         // second-order predictor of s(t): s' = c / |g'|, s'' = -c^2 (g'.g'') / |g'|^4
@@ -298,11 +310,17 @@ fn solve_arc_length_parameters<const K: usize>(
         }
         let mut piece = 0.0;
         for _ in 0..50 {
+            if !next.is_finite() {
+                return Err(TimingError::NonFinite { time });
+            }
             piece = arc_length(pp, start, next);
             let residual = length + piece - target;
             pp.evaluate(next, &mut d[..2]);
             let slope = d[1].norm();
-            if slope.is_nan() || slope <= 1e-12 || next < start {
+            if !slope.is_finite() || !piece.is_finite() {
+                return Err(TimingError::NonFinite { time });
+            }
+            if slope <= 1e-12 || next < start {
                 return Err(TimingError::ZeroParametricSpeed { time, s: next });
             }
             let step = residual / slope;

@@ -235,7 +235,8 @@ impl<const K: usize> Decision<K> {
         };
         for (i, (a, b)) in rebuilt.iter().zip(points).enumerate().take(checked) {
             let gap = (a - b).norm();
-            if gap.is_nan() || gap > 1e-6 * (1.0 + b.norm()) {
+            let tolerance = 1e-6 * (1.0 + b.norm());
+            if !(gap.is_finite() && tolerance.is_finite()) || gap > tolerance {
                 return Err(disagreement(i, b, a, "agree with the scenario's initial state"));
             }
         }

@@ -112,25 +112,35 @@ fn algorithm(a: Algorithm) -> nlopt::Algorithm {
 }
 
 impl NlpSolver for NloptSolver {
-    /// Runs NLopt on the raw objective; when that ends without improving on the start (SLSQP's
-    /// first quasi-Newton step from an identity Hessian can overshoot into a region it does not
-    /// come back from), runs once more from the best point with the objective scaled to 10 at
-    /// the start (shorter first steps), and keeps the better result. Evaluations and time add up.
+    /// Runs NLopt on the raw objective. When that ends without improving on the start by 0.1 %
+    /// (SLSQP's first quasi-Newton step from an identity Hessian can overshoot into a region it
+    /// does not come back from, or its merit function settles on a feasible point worse than the
+    /// start), it runs again from the best point with the objective scaled to 10 there (shorter
+    /// first steps), then, if still stalled, with CCSAQ (conservative, feasible, monotone
+    /// iterations). The best result is kept; evaluations and time add up.
     fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
-        let first = self.solve_scaled(nlp, x0, None);
+        let first = self.attempt(nlp, x0, None, self.settings.algorithm);
         let f0 = first.initial_objective;
-        let stalled = first.outcome.objective.is_nan() || first.outcome.objective <= f0 + 1e-3 * f0.abs();
-        if !stalled || !f0.is_finite() || f0 == 0.0 || first.outcome.status == Status::Infeasible {
-            return first.outcome;
+        let mut best = first.outcome;
+        if !f0.is_finite() || f0 == 0.0 || best.status == Status::Infeasible {
+            return best;
         }
-        let second = self.solve_scaled(nlp, &first.outcome.x, Some(10.0 / f0.abs()));
-        let (evaluations, seconds) =
-            (first.outcome.evaluations + second.outcome.evaluations, first.outcome.seconds + second.outcome.seconds);
-        let mut best =
-            if second.outcome.objective > first.outcome.objective { second.outcome } else { first.outcome.clone() };
-        best.evaluations = evaluations;
-        best.seconds = seconds;
-        best.message = best.message.or(first.outcome.message);
+        let fallbacks = [(Some(10.0 / f0.abs()), self.settings.algorithm), (None, Algorithm::Ccsaq)];
+        for (scale, algorithm) in fallbacks {
+            let stalled = best.objective.is_nan() || best.objective <= f0 + 1e-3 * f0.abs();
+            if !stalled {
+                break;
+            }
+            let next = self.attempt(nlp, &best.x, scale, algorithm).outcome;
+            let (evaluations, seconds) = (best.evaluations + next.evaluations, best.seconds + next.seconds);
+            let message = best.message.clone();
+            if next.objective > best.objective {
+                best = next;
+            }
+            best.evaluations = evaluations;
+            best.seconds = seconds;
+            best.message = best.message.or(message);
+        }
         best
     }
 }
@@ -141,7 +151,7 @@ struct Attempt {
 }
 
 impl NloptSolver {
-    fn solve_scaled(&self, nlp: &mut dyn Nlp, x0: &[f64], scale: Option<f64>) -> Attempt {
+    fn attempt(&self, nlp: &mut dyn Nlp, x0: &[f64], scale: Option<f64>, method: Algorithm) -> Attempt {
         let start = Instant::now();
         let n = nlp.dimension();
         let m = nlp.constraint_count();
@@ -194,8 +204,7 @@ impl NloptSolver {
                 }
             }
         };
-        let mut opt =
-            nlopt::Nlopt::new(algorithm(self.settings.algorithm), n, objective, nlopt::Target::Minimize, &shared);
+        let mut opt = nlopt::Nlopt::new(algorithm(method), n, objective, nlopt::Target::Minimize, &shared);
         let mut x = x0.to_vec();
         for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
             *v = v.clamp(*lo, *hi);
@@ -212,7 +221,7 @@ impl NloptSolver {
         let _ = opt.set_xtol_rel(self.settings.xtol_rel);
         let _ = opt.set_maxeval(self.settings.max_iterations.min(u32::MAX as usize) as u32);
         let _ = opt.set_maxtime(self.settings.max_seconds);
-        if matches!(self.settings.algorithm, Algorithm::Auglag) {
+        if matches!(method, Algorithm::Auglag) {
             let local = nlopt::Nlopt::new(
                 nlopt::Algorithm::Slsqp,
                 n,
@@ -228,7 +237,7 @@ impl NloptSolver {
         drop(opt);
         let mut s = shared.into_inner();
         // the solver's final point, if feasible and better, else the best feasible point seen
-        s.at(&x);
+        let final_feasible = s.at(&x).is_some() && s.constraints.iter().all(|&c| c <= s.tolerance);
         let (status, x, objective, max_violation) = match (result, s.best.take()) {
             (Ok((state, _)), Some((bx, bf, bv))) => {
                 let status = match state {
@@ -238,7 +247,11 @@ impl NloptSolver {
                 };
                 (status, bx, bf, bv)
             }
-            (Err((nlopt::FailState::RoundoffLimited, _)), Some((bx, bf, bv))) => (Status::Converged, bx, bf, bv),
+            // SLSQP's usual ending near an optimum; it counts as converged only when the point
+            // NLopt ended at is feasible
+            (Err((nlopt::FailState::RoundoffLimited, _)), Some((bx, bf, bv))) if final_feasible => {
+                (Status::Converged, bx, bf, bv)
+            }
             (Err(_), Some((bx, bf, bv))) => (Status::NumericalFailure, bx, bf, bv),
             (_, None) => {
                 let f = s.cached.unwrap_or(f64::NAN);

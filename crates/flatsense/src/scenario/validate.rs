@@ -18,7 +18,13 @@ const DIVISION_TOLERANCE: f64 = 1e-9;
 const SYMMETRY_TOLERANCE: f64 = 1e-12;
 
 /// Most sampling steps a horizon may have: a guard against absurd allocations downstream.
-const MAX_STEPS: f64 = 1e7;
+const MAX_STEPS: f64 = 1e6;
+
+/// Most control points accepted (a spline of millions would only exhaust memory).
+const MAX_CONTROL_POINTS: usize = 1000;
+
+/// Highest spline degree accepted (jets are computed up to order 7).
+const MAX_DEGREE: usize = 12;
 
 /// The outcome of one check.
 type Check = Result<(), ScenarioError>;
@@ -197,6 +203,14 @@ impl Scenario {
         }
         if degree >= points {
             let message = format!("= {degree} must be smaller than spline.control_points = {points}");
+            return Err(invalid("spline.degree", message));
+        }
+        if points > MAX_CONTROL_POINTS {
+            let message = format!("= {points} is more than the {MAX_CONTROL_POINTS} supported");
+            return Err(invalid("spline.control_points", message));
+        }
+        if degree > MAX_DEGREE {
+            let message = format!("= {degree} is more than the {MAX_DEGREE} supported");
             return Err(invalid("spline.degree", message));
         }
         if degree < r {
