@@ -127,7 +127,8 @@ pub fn eigenvalues<const D: usize>(m: &SMatrix<f64, D, D>) -> Vec<f64> {
     values
 }
 
-/// One RK4 step of `q' = f(q, u)` with the inputs at the step's start, midpoint and end.
+/// One RK4 step of `q' = f(q, u)` with the inputs at the step's start, midpoint and end (the
+/// library's step, as the robot executes it).
 pub fn rk4_step<M, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
     q: &SVector<T, N>,
@@ -138,12 +139,7 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    let half = T::cst(0.5 * h);
-    let k1 = model.dynamics(q, inputs[0]);
-    let k2 = model.dynamics(&(q + k1 * half), inputs[1]);
-    let k3 = model.dynamics(&(q + k2 * half), inputs[1]);
-    let k4 = model.dynamics(&(q + k3 * T::cst(h)), inputs[2]);
-    q + (k1 + (k2 + k3) * T::cst(2.0) + k4) * T::cst(h / 6.0)
+    flatsense::estimate::rk4_step(model, q, inputs[0], inputs[1], inputs[2], h)
 }
 
 /// `[1.234e-5, ...]`: a list of numbers in scientific notation.
