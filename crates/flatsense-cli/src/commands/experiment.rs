@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::stats::display_p_value;
 use flatsense::experiment::{
-    ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize,
+    ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize, summary_key,
 };
 use flatsense::problem::AnyProblem;
 use flatsense::scenario::Scenario;
@@ -172,13 +172,6 @@ fn comparison(summary: &Summary, a: PathMethod, b: PathMethod, metric: Metric, r
     )
 }
 
-fn key_of(metric: Metric, reading: Reading) -> String {
-    match reading {
-        Reading::With(EstimatorKind::Ekf) | Reading::Path => metric.name().to_string(),
-        r => format!("{}.{}", r.name(), metric.name()),
-    }
-}
-
 /// The Fig. 1 table for one reading of the estimator metrics.
 fn fig1_table(summary: &Summary, methods: &[PathMethod], reading: Reading) -> (Vec<String>, Vec<Vec<String>>) {
     let header: Vec<String> = [
@@ -225,11 +218,11 @@ fn fig1_table(summary: &Summary, methods: &[PathMethod], reading: Reading) -> (V
             vec![
                 m.name().to_string(),
                 estimator,
-                fmt_ms(summary, m, &key_of(Metric::RmsFinal, reading)),
+                fmt_ms(summary, m, &summary_key(Metric::RmsFinal, reading)),
                 ri,
                 rp,
-                fmt_ms(summary, m, &key_of(Metric::RmsFinalMedian, reading)),
-                fmt_ms(summary, m, &key_of(Metric::LambdaMinInfo, reading)),
+                fmt_ms(summary, m, &summary_key(Metric::RmsFinalMedian, reading)),
+                fmt_ms(summary, m, &summary_key(Metric::LambdaMinInfo, reading)),
                 li,
                 lp,
                 fmt_ms(summary, m, Metric::LambdaMinGramian.name()),
@@ -271,7 +264,7 @@ fn panels(summary: &Summary, methods: &[PathMethod]) -> Vec<Panel> {
             .iter()
             .filter(|&&m| metric != Metric::SolveSeconds || m != random)
             .map(|&m| {
-                let ms = summary.methods.get(&m).and_then(|t| t.get(&key_of(metric, reading)));
+                let ms = summary.methods.get(&m).and_then(|t| t.get(&summary_key(metric, reading)));
                 let annotation = if m == against || (against == exact && m == random) {
                     None
                 } else {

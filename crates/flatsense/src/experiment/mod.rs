@@ -5,4 +5,4 @@ pub mod stats;
 pub mod summary;
 
 pub use monte_carlo::{EstimatorMetrics, ExperimentSettings, MethodResult, PathMethod, PathResult, run_rng};
-pub use summary::{Comparison, Metric, Reading, Summary, summarize};
+pub use summary::{Comparison, Metric, Reading, Summary, summarize, summary_key};

@@ -134,7 +134,9 @@ pub struct Summary {
     pub failed_paths: Vec<usize>,
 }
 
-fn key(metric: Metric, reading: Reading) -> String {
+/// The key of a metric in [`Summary::methods`]: `rms_final` (read with `ekf`, or a path metric),
+/// `flat_ekf.rms_final`, `letter.rms_final`.
+pub fn summary_key(metric: Metric, reading: Reading) -> String {
     match reading {
         Reading::With(EstimatorKind::Ekf) | Reading::Path => metric.name().to_string(),
         r => format!("{}.{}", r.name(), metric.name()),
@@ -186,7 +188,7 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
         for metric in Metric::ALL {
             for reading in readings(metric) {
                 if let Some(ms) = mean_std(&values(results, m, metric, reading)) {
-                    table.insert(key(metric, reading), ms);
+                    table.insert(summary_key(metric, reading), ms);
                 }
             }
         }
