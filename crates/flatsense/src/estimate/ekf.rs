@@ -150,6 +150,26 @@ where
     e
 }
 
+/// The range Jacobian `H_p` (p x 2) and the innovation `z - h(p)` at the estimated position `p`,
+/// shared by both filters' updates.
+pub(crate) fn range_innovation(
+    sensor: &RangeSensor,
+    z: &DVector<f64>,
+    p: &SVector<f64, 2>,
+    filter: EstimatorKind,
+    step: usize,
+) -> Result<(DMatrix<f64>, DVector<f64>), EstimateError> {
+    if z.len() != sensor.len() {
+        return Err(EstimateError::Dimension {
+            what: "ranges per measurement",
+            expected: sensor.len(),
+            found: z.len(),
+        });
+    }
+    let hp = position_jacobian(sensor, p).ok_or(EstimateError::ThroughMarker { filter, step })?;
+    Ok((hp, z - sensor.measure(p)))
+}
+
 /// Range Jacobian rows `H_p` (p x 2) at the planar position `p`; `None` on a marker.
 pub(crate) fn position_jacobian(sensor: &RangeSensor, p: &SVector<f64, 2>) -> Option<DMatrix<f64>> {
     let clearance = sensor.clearance(p);
@@ -236,18 +256,10 @@ impl<const N: usize> Ekf<N> {
     /// automatic differentiation), Joseph form with the sensor's per-sample covariance `R`.
     pub fn update(&mut self, sensor: &RangeSensor, z: &DVector<f64>) -> Result<(), EstimateError> {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
-        if z.len() != sensor.len() {
-            return Err(EstimateError::Dimension {
-                what: "ranges per measurement",
-                expected: sensor.len(),
-                found: z.len(),
-            });
-        }
         let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
-        let hp = position_jacobian(sensor, &p).ok_or(EstimateError::ThroughMarker { filter, step })?;
+        let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
         let mut h = DMatrix::zeros(sensor.len(), N);
         h.columns_mut(0, 2).copy_from(&hp);
-        let innovation = z - sensor.measure(&p);
         joseph_update(&mut self.q_hat, &mut self.covariance, &h, &innovation, sensor.covariance())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()

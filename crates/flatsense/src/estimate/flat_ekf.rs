@@ -13,7 +13,7 @@
 //!   letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T` (leading `n x n` block), exact only for a
 //!   linear `F_eta`.
 
-use super::ekf::{EstimateError, Estimator, EstimatorKind, joseph_update, position_jacobian};
+use super::ekf::{EstimateError, Estimator, EstimatorKind, joseph_update, range_innovation};
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
 use crate::sensor::RangeSensor;
@@ -112,19 +112,11 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         M: FlatSystem<N, K, NE>,
     {
         let (filter, step) = (EstimatorKind::FlatEkf, self.step);
-        if z.len() != sensor.len() {
-            return Err(EstimateError::Dimension {
-                what: "ranges per measurement",
-                expected: sensor.len(),
-                found: z.len(),
-            });
-        }
         let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
-        let hp = position_jacobian(sensor, &p).ok_or(EstimateError::ThroughMarker { filter, step })?;
+        let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
         // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
         let j_position = DMatrix::from_fn(2, NE, |i, j| self.j_eta[(i, j)]);
         let h = hp * j_position;
-        let innovation = z - sensor.measure(&p);
         joseph_update(&mut self.eta_hat, &mut self.p_eta, &h, &innovation, sensor.covariance())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)

@@ -133,22 +133,21 @@ impl<const K: usize> Decision<K> {
         }
     }
 
-    /// All `L` control points for decision vector `x` (in any scalar); given only the leading
-    /// scalars, the pinned points (of the shape, under the constant-speed law).
-    pub fn control_points<M, T, const N: usize, const NE: usize>(
+    /// The pinned control points (of the shape, unscaled, under the constant-speed law) for the
+    /// leading scalars `scalars` of a decision vector.
+    pub fn pinned_points<M, T, const N: usize, const NE: usize>(
         &self,
         problem: &Problem<M, N, K, NE>,
-        x: &[T],
+        scalars: &[T],
         out: &mut Vec<SVector<T, K>>,
     ) where
         M: FlatSystem<N, K, NE>,
         T: Real,
     {
         out.clear();
-        let scalars = self.scalars();
         match &self.pinning {
             Pinning::Jet { basis, pinned, .. } => {
-                let eta = problem.initial_eta(&x[..scalars]);
+                let eta = problem.initial_eta(scalars);
                 for j in 0..*pinned {
                     let mut p = SVector::<T, K>::from_fn(|d, _| eta[j * K + d]);
                     for (i, q) in out.iter().enumerate() {
@@ -163,11 +162,24 @@ impl<const K: usize> Decision<K> {
                 out.push(p1 + direction.map(|u| T::cst(u * spacing)));
             }
         }
+    }
+
+    /// All `L` control points for decision vector `x` (in any scalar).
+    pub fn control_points<M, T, const N: usize, const NE: usize>(
+        &self,
+        problem: &Problem<M, N, K, NE>,
+        x: &[T],
+        out: &mut Vec<SVector<T, K>>,
+    ) where
+        M: FlatSystem<N, K, NE>,
+        T: Real,
+    {
+        let scalars = self.scalars();
+        self.pinned_points(problem, &x[..scalars], out);
         for chunk in x[scalars..].chunks(K) {
             out.push(SVector::<T, K>::from_fn(|d, _| chunk[d]));
         }
-        // a partial vector (the scalars only) yields the pinned points of the shape, unscaled
-        if let (Pinning::ScaledRay { start, length, spline, .. }, true) = (&self.pinning, out.len() == self.count) {
+        if let Pinning::ScaledRay { start, length, spline, .. } = &self.pinning {
             let mut ws = spline.workspace(spline.degree());
             let shape = curve_length(spline, out, &mut ws);
             let scale = T::cst(*length) / shape;

@@ -53,7 +53,7 @@ where
         }
     }
     let mut points = Vec::new();
-    decision.control_points(problem, &x, &mut points);
+    decision.pinned_points(problem, &x, &mut points);
     let mut last: SVector<f64, K> = points[decision.pinned() - 1];
     for _ in decision.pinned()..decision.count {
         let mut next = last;
