@@ -56,32 +56,45 @@ pub fn spectrum<const N: usize>(g: &SMatrix<f64, N, N>, mu: f64) -> Result<Spect
     mu_norm_of_eigenvalues(e.eigenvalues.as_slice(), mu)
 }
 
-/// `||G||_mu`, `lambda_min` and the gradient of `||G||_mu` along the `W` directions carried by
-/// the dual entries of `G`.
-///
-/// Uses `d||G||_mu = sum_i (d||G||_mu / d lambda_i) v_i^T dG v_i`, valid also for repeated
-/// eigenvalues because the mu-norm is a smooth spectral function (`(tr G^-mu)^(-1/mu)`).
-pub fn spectrum_with_gradient<const N: usize, const W: usize>(
-    g: &SMatrix<Grad<W>, N, N>,
+/// `||G||_mu`, `lambda_min` and the sensitivity `S = d ||G||_mu / d G` (symmetric,
+/// `S = sum_i w_i v_i v_i^T` over the eigenpairs, `w_i = d ||G||_mu / d lambda_i`), so that a
+/// perturbation `dG` changes the objective by `<S, dG> = sum_ab S_ab dG_ab`.
+pub fn spectrum_sensitivity<const N: usize>(
+    g: &SMatrix<f64, N, N>,
     mu: f64,
-) -> Result<(Spectrum, SVector<f64, W>), ObjectiveError> {
-    let values = g.map(|x| x.re);
-    let e = eigen(&values)?;
+) -> Result<(Spectrum, SMatrix<f64, N, N>), ObjectiveError> {
+    let e = eigen(g)?;
     let s = mu_norm_of_eigenvalues(e.eigenvalues.as_slice(), mu)?;
     let sum: f64 = e.eigenvalues.iter().map(|l| (s.lambda_min / l).powf(mu)).sum();
-    let mut grad = SVector::<f64, W>::zeros();
+    let mut out = SMatrix::<f64, N, N>::zeros();
     for i in 0..N {
         let li = e.eigenvalues[i];
         let weight = s.mu_norm / (sum * li) * (s.lambda_min / li).powf(mu);
         let v = e.eigenvectors.column(i);
-        // v^T dG v
-        let mut dl = SVector::<f64, W>::zeros();
         for a in 0..N {
             for b in 0..N {
-                dl += derivative_of(&g[(a, b)]) * (v[a] * v[b]);
+                out[(a, b)] += weight * v[a] * v[b];
             }
         }
-        grad += dl * weight;
+    }
+    Ok((s, out))
+}
+
+/// `||G||_mu`, `lambda_min` and the gradient of `||G||_mu` along the `W` directions carried by
+/// the dual entries of `G`: `<S, dG>` with the sensitivity `S` of [`spectrum_sensitivity`].
+///
+/// `S = sum_i (d||G||_mu / d lambda_i) v_i v_i^T` is valid also for repeated eigenvalues because
+/// the mu-norm is a smooth spectral function (`(tr G^-mu)^(-1/mu)`).
+pub fn spectrum_with_gradient<const N: usize, const W: usize>(
+    g: &SMatrix<Grad<W>, N, N>,
+    mu: f64,
+) -> Result<(Spectrum, SVector<f64, W>), ObjectiveError> {
+    let (s, sensitivity) = spectrum_sensitivity(&g.map(|x| x.re), mu)?;
+    let mut grad = SVector::<f64, W>::zeros();
+    for a in 0..N {
+        for b in 0..N {
+            grad += derivative_of(&g[(a, b)]) * sensitivity[(a, b)];
+        }
     }
     Ok((s, grad))
 }

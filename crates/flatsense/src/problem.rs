@@ -3,11 +3,12 @@
 
 use crate::Real;
 use crate::error::Error;
-use crate::gramian::brunovsky::as_fl_gramian;
-use crate::gramian::sensitivity::{as_gramian, dynamics_pattern};
-use crate::gramian::{GramianError, Information, Method};
+use crate::gramian::brunovsky::{as_fl_gramian, as_fl_gramian_gradient, position_is_linear};
+use crate::gramian::sensitivity::{as_gramian, as_gramian_gradient, dynamics_curvature_pattern, dynamics_pattern};
+use crate::gramian::{CoefficientSensitivities, GramianError, Information, Method};
 use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
-use crate::objective::spectrum;
+use crate::objective::{Spectrum, spectrum, spectrum_with_gradient};
+use crate::real::Grad;
 use crate::scenario::{RandomConfig, RobotConfig, Scenario, SolverConfig, TimingConfig};
 use crate::sensor::RangeSensor;
 use crate::spline::BSpline;
@@ -71,6 +72,10 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
     pub extended_names: &'static [&'static str],
     /// possibly non-zero entries of `A = df/dq`
     pub pattern: Vec<(usize, usize)>,
+    /// `(column of A, variable of (q, u))` pairs with possibly non-zero second derivatives of `f`
+    pub curvature: Vec<(usize, usize)>,
+    /// whether the position is linear in `eta` (then `as-fl*` gradients use the reverse quadrature)
+    pub position_linear: bool,
     /// the scenario's `[solver]` settings
     pub solver: SolverConfig,
     /// the scenario's `[random]` settings
@@ -163,6 +168,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             TimingConfig::Uniform => TimingLaw::Uniform,
         };
         let pattern = dynamics_pattern(&model);
+        let curvature = dynamics_curvature_pattern(&model, &pattern);
         Ok(Self {
             info,
             spline: BSpline::new(scenario.spline.degree, scenario.spline.control_points)?,
@@ -177,6 +183,8 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             input_names: scenario.robot.input_names(),
             extended_names: scenario.robot.extended_names(),
             pattern,
+            curvature,
+            position_linear: position_is_linear(&model),
             solver: scenario.solver.clone(),
             random: scenario.random.clone(),
             model,
@@ -256,6 +264,26 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         match as_fl_gramian(&self.model, &self.info, traj, method) {
             Some(result) => result,
             None => as_gramian(&self.model, &self.info, &self.pattern, traj),
+        }
+    }
+
+    /// `||G||_mu` of `method` along a trajectory sampled in dual numbers, with its gradient along
+    /// the trajectory's `W` directions: by the adjoint of the information ODE for `as`
+    /// ([`as_gramian_gradient`]); for `as-fl*`, the quadrature of eq. (21) in reverse and its end-point
+    /// maps in forward mode ([`as_fl_gramian_gradient`]) when the position is linear in `eta`, else
+    /// forward mode throughout.
+    pub fn objective_gradient<const W: usize>(
+        &self,
+        method: Method,
+        traj: &Trajectory<Grad<W>, N, K, NE>,
+        work: &mut CoefficientSensitivities<N>,
+    ) -> Result<(Spectrum, SVector<f64, W>), Error> {
+        match method {
+            Method::As => {
+                as_gramian_gradient(&self.model, &self.info, &self.pattern, &self.curvature, traj, self.mu, work)
+            }
+            _ if self.position_linear => as_fl_gramian_gradient(&self.model, &self.info, traj, method, self.mu),
+            _ => Ok(spectrum_with_gradient(&self.gramian(method, traj)?, self.mu)?),
         }
     }
 

@@ -1,7 +1,7 @@
 //! The scalar abstraction shared by `f64` and num-dual's dual numbers.
 
-use nalgebra::{Const, SVector};
-use num_dual::{Derivative, DualNum, DualVec};
+use nalgebra::{Const, SMatrix, SVector};
+use num_dual::{Derivative, Dual, DualNum, DualVec};
 
 /// A real scalar: `f64` or a (possibly nested) forward-mode dual number of num-dual.
 ///
@@ -42,4 +42,28 @@ pub fn unit<const W: usize>(value: f64, index: usize) -> Grad<W> {
     } else {
         DualVec::from_re(value)
     }
+}
+
+/// The Jacobian `df/dx` (`M x N`) of `f` at `x` by forward-mode automatic differentiation: one
+/// pass of scalar dual numbers [`num_dual::Dual`] per column, over any [`Real`] `T` (so nesting
+/// it in a gradient pass gives second derivatives).
+///
+/// For the small, nested Jacobians of flatsense this is several times faster than one pass of
+/// num-dual's vector duals (`num_dual::jacobian`), whose optional derivative storage is checked
+/// and copied at every operation; the result is the same to rounding.
+pub fn jacobian_by_columns<T: Real, const M: usize, const N: usize>(
+    f: impl Fn(&SVector<Dual<T>, N>) -> SVector<Dual<T>, M>,
+    x: &SVector<T, N>,
+) -> SMatrix<T, M, N> {
+    let mut out = SMatrix::<T, M, N>::zeros();
+    let mut xd = x.map(Dual::from_re);
+    for i in 0..N {
+        xd[i].eps = T::one();
+        let column = f(&xd);
+        for (k, value) in column.iter().enumerate() {
+            out[(k, i)] = value.eps;
+        }
+        xd[i].eps = T::zero();
+    }
+    out
 }

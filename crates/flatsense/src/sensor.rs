@@ -1,8 +1,9 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
 use crate::Real;
-use nalgebra::{Const, DMatrix, DVector, SMatrix, SVector};
-use num_dual::{DualVec, gradient};
+use crate::real::jacobian_by_columns;
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use num_dual::Dual64;
 use thiserror::Error;
 
 /// Errors of the sensor layer.
@@ -104,7 +105,7 @@ impl RangeSensor {
 
     /// Gradient of range `i` with respect to the position, by automatic differentiation.
     pub fn range_gradient<T: Real>(&self, i: usize, p: &SVector<T, 2>) -> SVector<T, 2> {
-        gradient(|q: SVector<DualVec<T, Const<2>>, 2>| self.range(i, &q), p).1
+        jacobian_by_columns(|q| SVector::<_, 1>::new(self.range(i, q)), p).transpose()
     }
 
     /// `H_p^T W H_p` (2 x 2, position block of `H^T W H`) at position `p`; `None` closer than
@@ -127,6 +128,24 @@ impl RangeSensor {
                 w += self.range_gradient(a, p) * T::cst(l);
             }
             out += w * w.transpose();
+        }
+        Some(out)
+    }
+
+    /// The gradient over the position of `<M, H_p^T W H_p>(p) = sum_ab M_ab (H_p^T W H_p)_ab`, by
+    /// two directional passes of scalar dual numbers; `None` closer than [`MARKER_CLEARANCE`] to a
+    /// marker. (Reverse-mode gradients of the Gramians contract their sensitivity with it.)
+    pub fn position_information_gradient(
+        &self,
+        p: &SVector<f64, 2>,
+        m: &SMatrix<f64, 2, 2>,
+    ) -> Option<SVector<f64, 2>> {
+        let mut out = SVector::<f64, 2>::zeros();
+        for d in 0..2 {
+            let mut pd = p.map(Dual64::from_re);
+            pd[d].eps = 1.0;
+            let w = self.position_information(&pd)?;
+            out[d] = (0..2).flat_map(|a| (0..2).map(move |b| (a, b))).map(|(a, b)| m[(a, b)] * w[(a, b)].eps).sum();
         }
         Some(out)
     }

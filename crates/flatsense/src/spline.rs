@@ -253,10 +253,18 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
         &self.breaks
     }
 
-    fn piece(&self, s: f64) -> usize {
+    /// The piece whose span holds `s` (right-continuous; the first and last pieces extend
+    /// beyond the ends).
+    pub fn piece(&self, s: f64) -> usize {
         let spans = self.breaks.len() - 1;
         let k = self.breaks.partition_point(|&b| b <= s);
         k.clamp(1, spans) - 1
+    }
+
+    /// The coefficients `c_0..c_p` of piece `k`: `gamma(s) = sum_m c_m (s - breaks[k])^m` there.
+    pub fn coefficients(&self, k: usize) -> &[SVector<T, K>] {
+        let p1 = self.degree + 1;
+        &self.coeffs[k * p1..(k + 1) * p1]
     }
 
     /// The interior break within `tolerance` of `s`, if any (where derivatives of order `degree`

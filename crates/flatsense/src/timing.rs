@@ -8,6 +8,9 @@ use crate::Real;
 use crate::linalg::norm_squared;
 use crate::spline::{BSpline, BasisWorkspace, Piecewise};
 use crate::taylor::{MAX_ORDER, Series, compose};
+
+/// Largest spline degree of the piecewise form.
+const MAX_DEGREE: usize = 15;
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -151,25 +154,60 @@ fn arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, a: f64, b: f64) -> 
     if !(a.is_finite() && b.is_finite()) {
         return T::cst(f64::NAN);
     }
-    let mut total = T::zero();
-    let mut lo = a;
-    let mut d = [SVector::<T, K>::zeros(); 2];
     let breaks = pp.breaks();
-    let inner = &breaks[1..breaks.len() - 1];
-    let mut k = inner.partition_point(|&x| x <= a);
+    let last = breaks.len() - 2;
+    let mut total = T::zero();
+    let (mut lo, mut k) = (a, pp.piece(a));
     loop {
-        let hi = if k < inner.len() && inner[k] < b { inner[k] } else { b };
-        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        for (x, w) in GAUSS {
-            pp.evaluate(mid + half * x, &mut d);
-            total += norm_squared(&d[1]).sqrt() * T::cst(w * half);
-        }
+        let hi = if k < last && breaks[k + 1] < b { breaks[k + 1] } else { b };
+        total += piece_arc_length(pp, k, lo, hi);
         if hi >= b {
             return total;
         }
         lo = hi;
         k += 1;
     }
+}
+
+/// The arc length over `[lo, hi]` inside piece `k`, by 5-point Gauss–Legendre quadrature.
+///
+/// The quadrature is written as the linear form `sum_m c_m . mu_m` in the piece's coefficients,
+/// with `mu_m = sum_g w_g m x_g^(m-1) tau(x_g)` (`tau = gamma' / ||gamma'||`, in `f64`): its value is
+/// `sum_g w_g ||gamma'(x_g)||`, and for a dual scalar its derivative is exactly the derivative of
+/// that quadrature (`d ||gamma'|| = tau . d gamma'`), at the cost of `(p + 1) K` dual operations
+/// instead of five dual square roots.
+fn piece_arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, k: usize, lo: f64, hi: f64) -> T {
+    let c = pp.coefficients(k);
+    let p = c.len() - 1;
+    let origin = pp.breaks()[k];
+    let (mid, half) = (0.5 * (lo + hi) - origin, 0.5 * (hi - lo));
+    let mut mu = [SVector::<f64, K>::zeros(); MAX_DEGREE + 1];
+    for (node, weight) in GAUSS {
+        let x = mid + half * node;
+        let mut d = SVector::<f64, K>::zeros();
+        for m in (1..=p).rev() {
+            d = d * x + c[m].map(|v| v.value()) * m as f64;
+        }
+        let speed = d.norm();
+        if !speed.is_finite() {
+            return T::cst(f64::NAN);
+        }
+        if speed == 0.0 {
+            continue;
+        }
+        let mut scale = weight * half / speed;
+        for (m, mu) in mu.iter_mut().enumerate().take(p + 1).skip(1) {
+            *mu += d * (scale * m as f64);
+            scale *= x;
+        }
+    }
+    let mut total = T::zero();
+    for m in 1..=p {
+        for j in 0..K {
+            total += c[m][j] * T::cst(mu[m][j]);
+        }
+    }
+    total
 }
 
 /// Total length `integral_0^1 ||gamma'(s)|| ds` of the curve with control points `points` (m),
@@ -211,30 +249,30 @@ pub fn flat_jets<T: Real, const K: usize>(
     out.left.clear();
     let mut pp = Piecewise::new();
     spline.piecewise(points, &mut ws.basis, &mut pp);
+    let pp = &pp;
     let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
-    out.curve_length = arc_length(&pp, 0.0, 1.0);
+    out.curve_length = arc_length(pp, 0.0, 1.0);
     match *law {
         TimingLaw::Uniform => {
             let inv_t = 1.0 / horizon.duration;
+            let scale = |g: &mut [SVector<T, K>]| {
+                let mut factor = 1.0;
+                for gm in g.iter_mut() {
+                    *gm *= T::cst(factor);
+                    factor *= inv_t;
+                }
+            };
             for j in 0..n {
                 let s = horizon.time(j) * inv_t;
-                let scaled = |g: &[SVector<T, K>]| {
-                    let mut scale = 1.0;
-                    g.iter()
-                        .map(|gm| {
-                            let v = *gm * T::cst(scale);
-                            scale *= inv_t;
-                            v
-                        })
-                        .collect::<Vec<_>>()
-                };
                 // a sample on a knot: right limit as the value, left limit kept apart
                 let s = pp.break_near(s, KNOT_SNAP).unwrap_or(s);
-                pp.evaluate(s, &mut g[..width]);
-                out.values[j * width..(j + 1) * width].copy_from_slice(&scaled(&g[..width]));
+                let jet = &mut out.values[j * width..(j + 1) * width];
+                pp.evaluate(s, jet);
+                scale(jet);
                 if pp.break_near(s, 0.0).is_some() {
                     pp.evaluate_left(s, &mut g[..width]);
-                    out.left.push((j, scaled(&g[..width])));
+                    scale(&mut g[..width]);
+                    out.left.push((j, g[..width].to_vec()));
                 }
                 out.s.push(T::cst(s));
             }
@@ -246,6 +284,7 @@ pub fn flat_jets<T: Real, const K: usize>(
             solve_arc_length_parameters(&pp_values, speed, horizon, &mut ws.s)?;
             let mut length = T::zero();
             let mut previous = 0.0;
+            let mut gs = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
             for j in 0..n {
                 let sj = ws.s[j];
                 pp.evaluate(sj, &mut g[..width + 1]);
@@ -253,24 +292,24 @@ pub fn flat_jets<T: Real, const K: usize>(
                 let s_scalar = if T::NDERIV == 0 {
                     T::cst(sj)
                 } else {
-                    length += arc_length(&pp, previous, sj);
+                    length += arc_length(pp, previous, sj);
                     previous = sj;
                     let target = T::cst(speed * horizon.time(j));
-                    T::cst(sj) - (length - target) / norm_squared(&g[1]).sqrt()
+                    T::cst(sj) - (length - target) / T::cst(g[1].map(|x| x.value()).norm())
                 };
                 let delta = s_scalar - T::cst(sj);
-                let mut gs = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
                 for m in 0..width {
                     gs[m] = g[m] + g[m + 1] * delta;
                 }
-                let jet = constant_speed_jet(&gs[..width], speed, order);
-                out.values[j * width..(j + 1) * width].copy_from_slice(&jet[..width]);
+                constant_speed_jet(&gs[..width], speed, order, &mut out.values[j * width..(j + 1) * width]);
                 if pp.break_near(sj, KNOT_SNAP).is_some() {
                     pp.evaluate_left(sj, &mut g[..width + 1]);
                     for m in 0..width {
                         gs[m] = g[m] + g[m + 1] * delta;
                     }
-                    out.left.push((j, constant_speed_jet(&gs[..width], speed, order)[..width].to_vec()));
+                    let mut left = vec![SVector::zeros(); width];
+                    constant_speed_jet(&gs[..width], speed, order, &mut left);
+                    out.left.push((j, left));
                 }
                 out.s.push(s_scalar);
             }
@@ -315,7 +354,7 @@ fn solve_arc_length_parameters<const K: usize>(
             }
             piece = arc_length(pp, start, next);
             let residual = length + piece - target;
-            pp.evaluate(next, &mut d[..2]);
+            pp.evaluate(next, &mut d);
             let slope = d[1].norm();
             if !slope.is_finite() || !piece.is_finite() {
                 return Err(TimingError::NonFinite { time });
@@ -325,8 +364,11 @@ fn solve_arc_length_parameters<const K: usize>(
             }
             let step = residual / slope;
             next -= step;
-            if step.abs() < 1e-13 * (1.0 + next.abs()) {
-                // the last Newton step is below 1e-13: the residual after it is ~1e-26
+            // Newton's error after this step is |ell'' / (2 ell')| step^2 to leading order, with
+            // ell' = ||g'|| and ell'' = g' . g'' / ||g'||: stop once that is below 1e-16
+            let error = 0.5 * (d[1].dot(&d[2]) / (slope * slope)).abs() * step * step;
+            if error < 1e-16 * (1.0 + next.abs()) || step.abs() < 1e-15 * (1.0 + next.abs()) {
+                // the piece to the corrected `next`, to the same order
                 piece -= residual;
                 break;
             }
@@ -340,11 +382,29 @@ fn solve_arc_length_parameters<const K: usize>(
 
 /// Time jet of `xi(t) = gamma(s(t))` with `s' = speed / ||gamma'(s)||`, given the curve
 /// derivatives `gs[m] = gamma^(m)(s(t))`.
+///
+/// Orders up to 2 (the unicycle's) in closed form: `xi' = speed gamma' / ||gamma'||`,
+/// `xi'' = speed^2 (gamma'' - gamma' (gamma' . gamma'') / ||gamma'||^2) / ||gamma'||^2`; higher
+/// orders by Taylor-series arithmetic. Writes `xi^(m)`, `m = 0..=order`, into `jet`.
 fn constant_speed_jet<T: Real, const K: usize>(
     gs: &[SVector<T, K>],
     speed: f64,
     order: usize,
-) -> [SVector<T, K>; MAX_ORDER + 1] {
+    jet: &mut [SVector<T, K>],
+) {
+    if order <= 2 {
+        jet[0] = gs[0];
+        if order >= 1 {
+            let squared = norm_squared(&gs[1]);
+            let rate = T::cst(speed) / squared.sqrt();
+            jet[1] = gs[1] * rate;
+            if order == 2 {
+                let along = gs[1].dot(&gs[2]) / squared;
+                jet[2] = (gs[2] - gs[1] * along) * (rate * rate);
+            }
+        }
+        return;
+    }
     // sigma(tau) = s(t + tau) - s(t), built order by order
     let mut sigma = Series::<T>::zero();
     let mut comp = [T::zero(); MAX_ORDER + 1];
@@ -364,7 +424,6 @@ fn constant_speed_jet<T: Real, const K: usize>(
         let inv = w.powf(-0.5, k);
         sigma.c[k + 1] = inv.c[k] * T::cst(speed / (k + 1) as f64);
     }
-    let mut jet = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
     for d in 0..K {
         for (m, c) in comp.iter_mut().enumerate().take(order + 1) {
             *c = gs[m][d];
@@ -374,7 +433,6 @@ fn constant_speed_jet<T: Real, const K: usize>(
             j[d] = xi.derivative(m);
         }
     }
-    jet
 }
 
 #[cfg(test)]

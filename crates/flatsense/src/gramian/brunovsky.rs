@@ -10,11 +10,14 @@
 
 use super::{GramianError, Information, Method, dense_pattern, integrate_information};
 use crate::Real;
+use crate::error::Error;
 use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
 use crate::model::FlatSystem;
+use crate::objective::{Spectrum, spectrum_sensitivity};
+use crate::real::{Grad, derivative_of, jacobian_by_columns};
 use crate::trajectory::Trajectory;
 use nalgebra::{Const, SMatrix, SVector};
-use num_dual::{DualVec, jacobian};
+use num_dual::{Dual, Dual64, DualVec, jacobian};
 
 /// `d (x, y) / d eta`: how the Brunovsky state moves the sensed position.
 fn position_jacobian<M, T, const N: usize, const K: usize, const NE: usize>(
@@ -25,7 +28,7 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    jacobian(|e| model.position_of_eta(&e), eta).1
+    jacobian_by_columns(|e| model.position_of_eta(e), eta)
 }
 
 /// `H_eta^T W H_eta` at half-step sample `j`.
@@ -64,13 +67,7 @@ where
     let h = traj.horizon.step;
     let mut g = SMatrix::<T, NE, NE>::zeros();
     for j in 0..=last {
-        let weight = if j == 0 || j == last {
-            h / 6.0
-        } else if j % 2 == 1 {
-            4.0 * h / 6.0
-        } else {
-            2.0 * h / 6.0
-        };
+        let weight = simpson_weight(j, last, h);
         let (jp, w) = eta_measurement_information(model, info, traj, j)?;
         let phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, traj.horizon.time(j) - tf));
         let l = jp * phi;
@@ -107,9 +104,25 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
+    let quadrature = brunovsky_quadrature(model, info, traj)?;
+    end_point_map(model, info, traj, method, quadrature)
+}
+
+/// Letter eq. (21) around a given quadrature `G^eta(t0, t_f)`: the prior mapped by `J_eta(t0)` and
+/// `Phi_eta`, then everything by `J_eta(t_f)^-1`; the leading `n x n` block.
+fn end_point_map<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+    method: Method,
+    quadrature: SMatrix<T, NE, NE>,
+) -> Result<SMatrix<T, N, N>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
     let last = traj.last();
     let delta = -traj.horizon.time(last);
-    let quadrature = brunovsky_quadrature(model, info, traj)?;
     let j0 = model.eta_jacobian(&traj.eta[0]);
     let prior_eta = congruence(&j0, &info.extended_prior.map(T::cst));
     let mut phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
@@ -128,6 +141,91 @@ where
         return Err(GramianError::NonFinite { method });
     }
     Ok(g)
+}
+
+/// Simpson weight of half-step sample `j` of `0..=last` with step `h`.
+fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
+    if j == 0 || j == last {
+        h / 6.0
+    } else if j % 2 == 1 {
+        4.0 * h / 6.0
+    } else {
+        2.0 * h / 6.0
+    }
+}
+
+/// Methods `as-fl*` with the gradient of `||G||_mu` along the `W` directions of the dual
+/// trajectory, for models whose position is linear in `eta` (`H_eta` then depends on the path
+/// only through `W(p)`; the caller checks it).
+///
+/// Eq. (21) is split: the end-point maps (`J_eta(t0)`, `Phi_eta`, `J_eta(t_f)^-1`, a few samples)
+/// are differentiated in forward mode with the quadrature held fixed; the quadrature, a sum of
+/// `2N + 1` per-sample terms, in reverse: its sensitivity `S_eta = D S D^T` (`D` = the first `n`
+/// columns of `J_eta(t_f)^-1`, `S` the mu-norm's) is contracted at each sample with
+/// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of
+/// `W` over the position.
+pub fn as_fl_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<Grad<W>, N, K, NE>,
+    method: Method,
+    mu: f64,
+) -> Result<(Spectrum, SVector<f64, W>), Error>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let last = traj.last();
+    let tf = traj.horizon.time(last);
+    let h = traj.horizon.step;
+    let eta0 = traj.eta[0].map(|x| x.re);
+    let jp = position_jacobian(model, &eta0);
+    let factor = |j: usize| jp * brunovsky_exp::<NE>(K, traj.horizon.time(j) - tf);
+    let position = |j: usize| SVector::<f64, 2>::new(traj.state[j][0].re, traj.state[j][1].re);
+    let mut quadrature = SMatrix::<f64, NE, NE>::zeros();
+    for j in 0..=last {
+        let w = info
+            .sensor
+            .position_information(&position(j))
+            .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
+        quadrature += congruence(&factor(j), &w) * simpson_weight(j, last, h);
+    }
+    let g = end_point_map(model, info, traj, method, lift::<Grad<W>, NE, NE>(&quadrature))?;
+    let (spectrum, s) = spectrum_sensitivity(&g.map(|x| x.re), mu)?;
+    let mut gradient = SVector::<f64, W>::zeros();
+    for a in 0..N {
+        for b in 0..N {
+            gradient += derivative_of(&g[(a, b)]) * s[(a, b)];
+        }
+    }
+    let d = model.eta_jacobian_inverse(&traj.extended_state[last].map(|x| x.re));
+    let dn = d.fixed_view::<NE, N>(0, 0).into_owned();
+    let s_eta = dn * s * dn.transpose();
+    for j in 0..=last {
+        let l = factor(j);
+        let m = l * s_eta * l.transpose() * simpson_weight(j, last, h);
+        let dp = info
+            .sensor
+            .position_information_gradient(&position(j), &m)
+            .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
+        gradient += derivative_of(&traj.state[j][0]) * dp[0] + derivative_of(&traj.state[j][1]) * dp[1];
+    }
+    Ok((spectrum, gradient))
+}
+
+/// Whether `model`'s position is linear in `eta` (zero second derivatives at two generic points,
+/// as for [`super::sensitivity::dynamics_pattern`]), as [`as_fl_gramian_gradient`] requires.
+pub fn position_is_linear<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(model: &M) -> bool {
+    [0.0, 0.3719].iter().all(|&shift| {
+        let eta = SVector::<f64, NE>::from_fn(|i, _| 0.6113 + shift + 0.2791 * i as f64);
+        (0..NE).all(|i| {
+            (0..NE).all(|m| {
+                let mut e = eta.map(|x| Dual::from_re(Dual64::from_re(x)));
+                e[i].eps = Dual64::from_re(1.0);
+                e[m].re.eps = 1.0;
+                model.position_of_eta(&e).iter().all(|x| x.eps.eps == 0.0)
+            })
+        })
+    })
 }
 
 /// Exact Gramian of the extended state `q_e` by the information ODE of the extended system

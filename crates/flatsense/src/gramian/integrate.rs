@@ -47,26 +47,11 @@ pub fn integrate_information<T: Real, const D: usize>(
 ) -> SMatrix<T, D, D> {
     let mut g = prior;
     let (mut a0, mut q0) = coefficients(0, false);
-    let half = T::cst(0.5 * h);
-    let full = T::cst(h);
-    let sixth = T::cst(h / 6.0);
-    let third = T::cst(h / 3.0);
     for i in 0..steps {
-        let (a1, q1) = coefficients(2 * i + 1, false);
-        let (a2, q2) = coefficients(2 * i + 2, true);
-        let k1 = rate(&a0, pattern, &g, &q0);
-        let k2 = rate(&a1, pattern, &symmetric_axpy(&g, &k1, half), &q1);
-        let k3 = rate(&a1, pattern, &symmetric_axpy(&g, &k2, half), &q1);
-        let k4 = rate(&a2, pattern, &symmetric_axpy(&g, &k3, full), &q2);
-        // g += h/6 (k1 + 2 k2 + 2 k3 + k4), on the upper triangle then mirrored
-        for r in 0..D {
-            for c in r..D {
-                let v = g[(r, c)] + (k1[(r, c)] + k4[(r, c)]) * sixth + (k2[(r, c)] + k3[(r, c)]) * third;
-                g[(r, c)] = v;
-                g[(c, r)] = v;
-            }
-        }
-        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { (a2, q2) };
+        let mid = coefficients(2 * i + 1, false);
+        let end = coefficients(2 * i + 2, true);
+        g = rk4_step(&g, h, pattern, &(a0, q0), &mid, &end);
+        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
     }
     g
 }
@@ -87,4 +72,159 @@ fn symmetric_axpy<T: Real, const D: usize>(g: &SMatrix<T, D, D>, k: &SMatrix<T, 
 /// Every entry of a `D x D` matrix.
 pub fn dense_pattern(d: usize) -> Vec<(usize, usize)> {
     (0..d).flat_map(|i| (0..d).map(move |j| (i, j))).collect()
+}
+
+/// `-(A M + M A^T)` for symmetric `m` (the reverse of `G -> -A^T G - G A`), over `pattern`.
+fn rate_transpose<const D: usize>(
+    a: &SMatrix<f64, D, D>,
+    pattern: &[(usize, usize)],
+    m: &SMatrix<f64, D, D>,
+) -> SMatrix<f64, D, D> {
+    // P = A M: row k of P accumulates A[k, i] * row i of M
+    let mut p = SMatrix::<f64, D, D>::zeros();
+    for &(k, i) in pattern {
+        let aki = a[(k, i)];
+        for j in 0..D {
+            p[(k, j)] += aki * m[(i, j)];
+        }
+    }
+    SMatrix::from_fn(|r, c| -(p[(r, c)] + p[(c, r)]))
+}
+
+/// Adds `-2 X M` on the entries of `pattern` to `a_bar` (the reverse of `A -> -A^T X - X A`).
+fn accumulate_dynamics_bar<const D: usize>(
+    x: &SMatrix<f64, D, D>,
+    m: &SMatrix<f64, D, D>,
+    pattern: &[(usize, usize)],
+    a_bar: &mut SMatrix<f64, D, D>,
+) {
+    for &(k, i) in pattern {
+        let mut s = 0.0;
+        for j in 0..D {
+            s += x[(k, j)] * m[(j, i)];
+        }
+        a_bar[(k, i)] -= 2.0 * s;
+    }
+}
+
+/// The sensitivities of a scalar `J(G(t_f))` to the coefficients of the information ODE, from
+/// [`information_adjoint`].
+#[derive(Debug, Clone, Default)]
+pub struct CoefficientSensitivities<const D: usize> {
+    /// `(dJ/dA, dJ/dQ)` at every half-step sample (right limits on the jumps)
+    pub samples: Vec<(SMatrix<f64, D, D>, SMatrix<f64, D, D>)>,
+    /// `(sample, dJ/dA, dJ/dQ)` of the left limits at the samples listed in `jumps`
+    pub left: Vec<(usize, SMatrix<f64, D, D>, SMatrix<f64, D, D>)>,
+    /// `G` after every step (`states[i] = G(t_i)`), kept for the reverse pass
+    states: Vec<SMatrix<f64, D, D>>,
+    /// the coefficients of every step's three stages
+    stages: Vec<[(SMatrix<f64, D, D>, SMatrix<f64, D, D>); 3]>,
+}
+
+/// Reverse mode (the adjoint) of [`integrate_information`] in `f64`: integrates forward exactly as
+/// it does, asks `sensitivity` for `dJ/dG(t_f)` (a symmetric matrix), and back-propagates it
+/// through every RK4 stage to `dJ/dA` and `dJ/dQ` at each sample, written to `out`. The gradient
+/// of `J` with respect to anything the coefficients depend on is then
+/// `sum_j <dJ/dA_j, dA_j> + <dJ/dQ_j, dQ_j>`, at the cost of about two more integrations
+/// whatever the number of variables. Returns `G(t_f)`.
+#[allow(clippy::too_many_arguments)]
+pub fn information_adjoint<const D: usize, E>(
+    prior: SMatrix<f64, D, D>,
+    steps: usize,
+    h: f64,
+    pattern: &[(usize, usize)],
+    jumps: &[usize],
+    mut coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
+    sensitivity: impl FnOnce(&SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>, E>,
+    out: &mut CoefficientSensitivities<D>,
+) -> Result<SMatrix<f64, D, D>, E> {
+    out.states.clear();
+    out.stages.clear();
+    let mut g = prior;
+    let (mut a0, mut q0) = coefficients(0, false);
+    for i in 0..steps {
+        let mid = coefficients(2 * i + 1, false);
+        let end = coefficients(2 * i + 2, true);
+        out.states.push(g);
+        out.stages.push([(a0, q0), mid, end]);
+        g = rk4_step(&g, h, pattern, &(a0, q0), &mid, &end);
+        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
+    }
+    let mut g_bar = sensitivity(&g)?;
+    let zero = SMatrix::<f64, D, D>::zeros();
+    out.samples.clear();
+    out.samples.resize(2 * steps + 1, (zero, zero));
+    out.left.clear();
+    let (half, full) = (0.5 * h, h);
+    for i in (0..steps).rev() {
+        let x1 = out.states[i];
+        let [c0, c1, c2] = &out.stages[i];
+        let k1 = rate(&c0.0, pattern, &x1, &c0.1);
+        let x2 = symmetric_axpy(&x1, &k1, half);
+        let k2 = rate(&c1.0, pattern, &x2, &c1.1);
+        let x3 = symmetric_axpy(&x1, &k2, half);
+        let k3 = rate(&c1.0, pattern, &x3, &c1.1);
+        let x4 = symmetric_axpy(&x1, &k3, full);
+        let (mut a0_bar, mut am_bar, mut a1_bar) = (zero, zero, zero);
+        let k4_bar = g_bar * (h / 6.0);
+        let mut k3_bar = g_bar * (h / 3.0);
+        let mut k2_bar = k3_bar;
+        let mut k1_bar = k4_bar;
+        // stage 4: x4 = x1 + h k3
+        accumulate_dynamics_bar(&x4, &k4_bar, pattern, &mut a1_bar);
+        let x4_bar = rate_transpose(&c2.0, pattern, &k4_bar);
+        g_bar += x4_bar;
+        k3_bar += x4_bar * full;
+        // stage 3: x3 = x1 + h/2 k2
+        accumulate_dynamics_bar(&x3, &k3_bar, pattern, &mut am_bar);
+        let x3_bar = rate_transpose(&c1.0, pattern, &k3_bar);
+        g_bar += x3_bar;
+        k2_bar += x3_bar * half;
+        // stage 2: x2 = x1 + h/2 k1
+        accumulate_dynamics_bar(&x2, &k2_bar, pattern, &mut am_bar);
+        let x2_bar = rate_transpose(&c1.0, pattern, &k2_bar);
+        g_bar += x2_bar;
+        k1_bar += x2_bar * half;
+        // stage 1
+        accumulate_dynamics_bar(&x1, &k1_bar, pattern, &mut a0_bar);
+        g_bar += rate_transpose(&c0.0, pattern, &k1_bar);
+        let end = 2 * i + 2;
+        if jumps.contains(&end) {
+            out.left.push((end, a1_bar, k4_bar));
+        } else {
+            out.samples[end].0 += a1_bar;
+            out.samples[end].1 += k4_bar;
+        }
+        out.samples[2 * i + 1].0 += am_bar;
+        out.samples[2 * i + 1].1 += k2_bar + k3_bar;
+        out.samples[2 * i].0 += a0_bar;
+        out.samples[2 * i].1 += k1_bar;
+    }
+    Ok(g)
+}
+
+/// One RK4 step of the information ODE with stage coefficients `c0` (start), `c1` (midpoint) and
+/// `c2` (end).
+fn rk4_step<T: Real, const D: usize>(
+    g: &SMatrix<T, D, D>,
+    h: f64,
+    pattern: &[(usize, usize)],
+    c0: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    c1: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    c2: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+) -> SMatrix<T, D, D> {
+    let k1 = rate(&c0.0, pattern, g, &c0.1);
+    let k2 = rate(&c1.0, pattern, &symmetric_axpy(g, &k1, T::cst(0.5 * h)), &c1.1);
+    let k3 = rate(&c1.0, pattern, &symmetric_axpy(g, &k2, T::cst(0.5 * h)), &c1.1);
+    let k4 = rate(&c2.0, pattern, &symmetric_axpy(g, &k3, T::cst(h)), &c2.1);
+    let (sixth, third) = (T::cst(h / 6.0), T::cst(h / 3.0));
+    let mut out = *g;
+    for r in 0..D {
+        for c in r..D {
+            let v = g[(r, c)] + (k1[(r, c)] + k4[(r, c)]) * sixth + (k2[(r, c)] + k3[(r, c)]) * third;
+            out[(r, c)] = v;
+            out[(c, r)] = v;
+        }
+    }
+    out
 }

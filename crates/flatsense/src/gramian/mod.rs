@@ -10,7 +10,7 @@ pub mod brunovsky;
 mod integrate;
 pub mod sensitivity;
 
-pub use integrate::{dense_pattern, integrate_information};
+pub use integrate::{CoefficientSensitivities, dense_pattern, information_adjoint, integrate_information};
 
 use crate::sensor::RangeSensor;
 use nalgebra::{DMatrix, SMatrix};

@@ -3,9 +3,10 @@
 
 use super::decision::Decision;
 use crate::error::Error;
+use crate::gramian::CoefficientSensitivities;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
-use crate::objective::{Spectrum, spectrum, spectrum_with_gradient};
+use crate::objective::{Spectrum, spectrum};
 use crate::problem::Problem;
 use crate::real::{Grad, derivative_of, unit};
 use crate::trajectory::{Sampler, Trajectory};
@@ -24,6 +25,7 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     trajectory: Trajectory<f64, N, K, NE>,
     constraints: Vec<f64>,
     passes: PassBuffers<N, K, NE>,
+    adjoint: CoefficientSensitivities<N>,
 }
 
 /// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
@@ -69,6 +71,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             trajectory: Trajectory::new(),
             constraints: Vec::new(),
             passes: PassBuffers::default(),
+            adjoint: CoefficientSensitivities::default(),
         }
     }
 
@@ -162,8 +165,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         buf.x.extend(x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))));
         self.decision.control_points(self.problem, &buf.x, &mut buf.points);
         self.sampler.sample(&self.problem.model, &buf.points, &mut buf.trajectory)?;
-        let g = self.problem.gramian(self.method, &buf.trajectory)?;
-        let (s, d) = spectrum_with_gradient(&g, self.problem.mu)?;
+        let (s, d) = self.problem.objective_gradient(self.method, &buf.trajectory, &mut self.adjoint)?;
         let seeded = W.min(n - offset);
         gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
         self.problem.constraints(&buf.trajectory, &mut buf.constraints);
