@@ -331,6 +331,27 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         out
     }
 
+    /// A typical magnitude of each constraint of [`Problem::constraints`], in its units: the
+    /// width of the bound (state, input), the singularity margin, `speed T` for the curve length.
+    /// The solver screens out constraints far from active relative to it.
+    pub fn constraint_scales(&self) -> Vec<f64> {
+        let width = |bounds: &[(usize, f64, f64)], c: usize| {
+            bounds.iter().find(|b| b.0 == c).map_or(1.0, |&(_, lo, hi)| (hi - lo).abs().max(1e-6))
+        };
+        self.constraint_kinds()
+            .into_iter()
+            .map(|(kind, _)| match kind {
+                ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => width(&self.state_bounds, c),
+                ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => width(&self.input_bounds, c),
+                ConstraintKind::Singularity => self.singularity_margin.abs().max(1e-6),
+                ConstraintKind::CurveLength => match self.law {
+                    TimingLaw::ConstantSpeed { speed } => (speed * self.horizon.duration).abs().max(1e-6),
+                    TimingLaw::Uniform => 1.0,
+                },
+            })
+            .collect()
+    }
+
     /// A readable name of a constraint at half-step sample `sample`
     /// (`"bounds.state.x upper at t = 3.20 s"`).
     pub fn constraint_label(&self, kind: ConstraintKind, sample: usize) -> String {

@@ -73,6 +73,9 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> N
         constraints.copy_from_slice(self.evaluator.constraints());
         Ok(s.mu_norm)
     }
+    fn constraint_scales(&self) -> Option<Vec<f64>> {
+        Some(self.evaluator.problem().constraint_scales())
+    }
 }
 
 fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {

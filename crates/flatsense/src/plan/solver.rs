@@ -24,7 +24,21 @@ pub trait Nlp {
         constraints: &mut [f64],
         derivatives: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<f64, String>;
+    /// A typical magnitude of each constraint (e.g. the width of the bound it encodes), in the
+    /// constraint's units. When given, the solver may leave out the constraints that are far from
+    /// active (`g_i < -SCREENING * scale_i`) and adds them back once they come close; `None` (the
+    /// default) hands every constraint to the solver.
+    fn constraint_scales(&self) -> Option<Vec<f64>> {
+        None
+    }
 }
+
+/// Constraints with `g_i < -SCREENING * scale_i` at the current point are left out of the
+/// solver's working set (see [`Nlp::constraint_scales`]).
+pub const SCREENING: f64 = 0.1;
+
+/// Rounds of working-set growth before every constraint is handed to the solver.
+const SCREENING_ROUNDS: usize = 4;
 
 /// What a solver returns: always a status and the best point it knows.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,8 +132,26 @@ impl NlpSolver for NloptSolver {
     /// start), it runs again from the best point with the objective scaled to 10 there (shorter
     /// first steps), then, if still stalled, with CCSAQ (conservative, feasible, monotone
     /// iterations). The best result is kept; evaluations and time add up.
+    ///
+    /// With [`Nlp::constraint_scales`], NLopt sees only the working set of constraints near
+    /// activity (SLSQP's least-squares subproblem costs grow with their number: ~1800 rows, most
+    /// of them far inside the state box, took ~40 % of a solve); after each run the constraints
+    /// that came close at its final point join the set and it runs again from the best point, up
+    /// to a last run with all of them. The best point is always feasible for *every* constraint.
     fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
-        let first = self.attempt(nlp, x0, None, self.settings.algorithm);
+        let m = nlp.constraint_count();
+        let scales = nlp.constraint_scales().unwrap_or_default();
+        let mut working = if scales.len() == m {
+            let mut values = vec![0.0; m];
+            match nlp.evaluate(x0, &mut values, None) {
+                Ok(_) => initial_working_set(&values, &scales),
+                Err(_) => (0..m).collect(),
+            }
+        } else {
+            (0..m).collect()
+        };
+        let scales = if scales.len() == m { scales } else { vec![f64::INFINITY; m] };
+        let first = self.screened(nlp, x0, None, self.settings.algorithm, &mut working, &scales);
         let f0 = first.initial_objective;
         let mut best = first.outcome;
         if !f0.is_finite() || f0 == 0.0 || best.status == Status::Infeasible {
@@ -131,7 +163,7 @@ impl NlpSolver for NloptSolver {
             if !stalled {
                 break;
             }
-            let next = self.attempt(nlp, &best.x, scale, algorithm).outcome;
+            let next = self.screened(nlp, &best.x, scale, algorithm, &mut working, &scales).outcome;
             let (evaluations, seconds) = (best.evaluations + next.evaluations, best.seconds + next.seconds);
             let message = best.message.clone();
             if next.objective > best.objective {
@@ -148,13 +180,62 @@ impl NlpSolver for NloptSolver {
 struct Attempt {
     outcome: SolveOutcome,
     initial_objective: f64,
+    /// every constraint at NLopt's final point (empty if it could not be evaluated)
+    end_constraints: Vec<f64>,
 }
 
 impl NloptSolver {
-    fn attempt(&self, nlp: &mut dyn Nlp, x0: &[f64], scale: Option<f64>, method: Algorithm) -> Attempt {
+    /// Grows the working set of constraints until NLopt's final point keeps every left-out
+    /// constraint far from active; the last round hands it all of them.
+    fn screened(
+        &self,
+        nlp: &mut dyn Nlp,
+        x0: &[f64],
+        scale: Option<f64>,
+        method: Algorithm,
+        working: &mut Vec<usize>,
+        scales: &[f64],
+    ) -> Attempt {
+        let m = nlp.constraint_count();
+        let mut total: Option<Attempt> = None;
+        let mut start = x0.to_vec();
+        for round in 0..=SCREENING_ROUNDS {
+            if round == SCREENING_ROUNDS {
+                *working = (0..m).collect();
+            }
+            let mut attempt = self.attempt(nlp, &start, scale, method, working);
+            if let Some(previous) = &total {
+                attempt.outcome.evaluations += previous.outcome.evaluations;
+                attempt.outcome.seconds += previous.outcome.seconds;
+                attempt.initial_objective = previous.initial_objective;
+                if attempt.outcome.message.is_none() {
+                    attempt.outcome.message = previous.outcome.message.clone();
+                }
+            }
+            let tolerance = self.settings.constraint_tolerance.max(1e-12).max(FEASIBILITY_TOLERANCE);
+            let grown = grow(working, &attempt.end_constraints, scales, tolerance);
+            let done = !grown || working.len() == m;
+            start = attempt.outcome.x.clone();
+            total = Some(attempt);
+            if done {
+                break;
+            }
+        }
+        total.expect("at least one round")
+    }
+
+    fn attempt(
+        &self,
+        nlp: &mut dyn Nlp,
+        x0: &[f64],
+        scale: Option<f64>,
+        method: Algorithm,
+        working: &[usize],
+    ) -> Attempt {
         let start = Instant::now();
         let n = nlp.dimension();
         let m = nlp.constraint_count();
+        let mw = working.len();
         let (lower, upper) = nlp.bounds();
         let tolerance = self.settings.constraint_tolerance.max(1e-12);
         let shared = RefCell::new(Shared {
@@ -192,13 +273,17 @@ impl NloptSolver {
             let mut s = s.borrow_mut();
             let ok = s.at(x).is_some();
             if ok {
-                out.copy_from_slice(&s.constraints);
+                for (o, &i) in out.iter_mut().zip(working) {
+                    *o = s.constraints[i];
+                }
             } else {
                 out.fill(1e10);
             }
             if let Some(g) = grad {
                 if ok {
-                    g.copy_from_slice(&s.jacobian);
+                    for (row, &i) in g.chunks_mut(n).zip(working) {
+                        row.copy_from_slice(&s.jacobian[i * n..(i + 1) * n]);
+                    }
                 } else {
                     g.fill(0.0);
                 }
@@ -231,13 +316,14 @@ impl NloptSolver {
             );
             let _ = opt.set_local_optimizer(local);
         }
-        let tolerances = vec![tolerance; m];
-        let added = opt.add_inequality_mconstraint(m, constraint, &shared, &tolerances);
+        let tolerances = vec![tolerance; mw];
+        let added = opt.add_inequality_mconstraint(mw, constraint, &shared, &tolerances);
         let result = if added.is_ok() { opt.optimize(&mut x) } else { Err((nlopt::FailState::InvalidArgs, 0.0)) };
         drop(opt);
         let mut s = shared.into_inner();
         // the solver's final point, if feasible and better, else the best feasible point seen
         let final_feasible = s.at(&x).is_some() && s.constraints.iter().all(|&c| c <= s.tolerance);
+        let end_constraints = if s.cached.is_some() { s.constraints.clone() } else { Vec::new() };
         let (status, x, objective, max_violation) = match (result, s.best.take()) {
             (Ok((state, _)), Some((bx, bf, bv))) => {
                 let status = match state {
@@ -268,6 +354,67 @@ impl NloptSolver {
             seconds: start.elapsed().as_secs_f64(),
             message: s.message,
         };
-        Attempt { outcome, initial_objective }
+        Attempt { outcome, initial_objective, end_constraints }
+    }
+}
+
+/// The constraints with `g_i >= -SCREENING * scale_i` (all of them without scales).
+fn initial_working_set(constraints: &[f64], scales: &[f64]) -> Vec<usize> {
+    if scales.len() != constraints.len() {
+        return (0..constraints.len()).collect();
+    }
+    (0..constraints.len()).filter(|&i| !(constraints[i] < -SCREENING * scales[i])).collect()
+}
+
+/// Adds to `working` the constraints that came close to active at NLopt's final point; true if
+/// one of the left-out ones is violated there (beyond `tolerance`) or the point could not be
+/// evaluated, so that the solve must go on with them. A final point that satisfies the left-out
+/// constraints solves the full problem too: they are inactive there.
+fn grow(working: &mut Vec<usize>, constraints: &[f64], scales: &[f64], tolerance: f64) -> bool {
+    let m = scales.len();
+    let mut inside = vec![false; m];
+    for &i in working.iter() {
+        inside[i] = true;
+    }
+    let mut violated = constraints.len() != m;
+    for i in 0..m {
+        let c = constraints.get(i).copied().unwrap_or(f64::NAN);
+        if !inside[i] && !(c < -SCREENING * scales[i]) {
+            working.push(i);
+            violated |= !(c <= tolerance);
+        }
+    }
+    working.sort_unstable();
+    violated
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_working_set_leaves_out_only_constraints_far_from_active() {
+        // scales 10: a constraint at -1 or above is close (SCREENING = 0.1), -5 is far
+        let scales = [10.0; 5];
+        let values = [-5.0, -0.5, 0.3, f64::NAN, -1.0];
+        assert_eq!(initial_working_set(&values, &scales), vec![1, 2, 3, 4]);
+        // without scales every constraint is handed over
+        assert_eq!(initial_working_set(&values, &[]), vec![0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn the_working_set_grows_and_asks_for_another_round_only_on_a_violation() {
+        let scales = [10.0; 4];
+        // a left-out constraint came close but holds: it joins, no new round
+        let mut working = vec![0, 1];
+        assert!(!grow(&mut working, &[-3.0, -3.0, -0.5, -9.0], &scales, 1e-6));
+        assert_eq!(working, vec![0, 1, 2]);
+        // a left-out constraint is violated: it joins and the solve goes on
+        assert!(grow(&mut working, &[-3.0, -3.0, -0.5, 0.2], &scales, 1e-6));
+        assert_eq!(working, vec![0, 1, 2, 3]);
+        // an end point that could not be evaluated: everything joins, another round
+        let mut working = vec![1];
+        assert!(grow(&mut working, &[], &scales, 1e-6));
+        assert_eq!(working, vec![0, 1, 2, 3]);
     }
 }

@@ -325,9 +325,9 @@ impl Default for InformationConfig {
 pub struct SolverConfig {
     /// NLopt algorithm, default `slsqp`.
     pub algorithm: Algorithm,
-    /// Relative tolerance on the objective (no unit), default 1e-8.
+    /// Relative tolerance on the objective (no unit), default 1e-6.
     pub ftol_rel: f64,
-    /// Relative tolerance on the control points (no unit), default 1e-6.
+    /// Relative tolerance on the control points (no unit), default 1e-4.
     pub xtol_rel: f64,
     /// Maximum number of iterations (count), default 300.
     pub max_iterations: usize,
@@ -341,8 +341,8 @@ impl Default for SolverConfig {
     fn default() -> Self {
         Self {
             algorithm: Algorithm::default(),
-            ftol_rel: 1e-8,
-            xtol_rel: 1e-6,
+            ftol_rel: 1e-6,
+            xtol_rel: 1e-4,
             max_iterations: 300,
             max_seconds: 10.0,
             constraint_tolerance: 1e-8,
