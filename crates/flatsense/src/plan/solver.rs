@@ -358,12 +358,17 @@ impl NloptSolver {
     }
 }
 
+/// `g < -SCREENING * scale` (false for NaN: a constraint that cannot be judged stays in).
+fn far_from_active(g: f64, scale: f64) -> bool {
+    g < -SCREENING * scale
+}
+
 /// The constraints with `g_i >= -SCREENING * scale_i` (all of them without scales).
 fn initial_working_set(constraints: &[f64], scales: &[f64]) -> Vec<usize> {
     if scales.len() != constraints.len() {
         return (0..constraints.len()).collect();
     }
-    (0..constraints.len()).filter(|&i| !(constraints[i] < -SCREENING * scales[i])).collect()
+    (0..constraints.len()).filter(|&i| !far_from_active(constraints[i], scales[i])).collect()
 }
 
 /// Adds to `working` the constraints that came close to active at NLopt's final point; true if
@@ -379,9 +384,9 @@ fn grow(working: &mut Vec<usize>, constraints: &[f64], scales: &[f64], tolerance
     let mut violated = constraints.len() != m;
     for i in 0..m {
         let c = constraints.get(i).copied().unwrap_or(f64::NAN);
-        if !inside[i] && !(c < -SCREENING * scales[i]) {
+        if !inside[i] && !far_from_active(c, scales[i]) {
             working.push(i);
-            violated |= !(c <= tolerance);
+            violated |= c.is_nan() || c > tolerance;
         }
     }
     working.sort_unstable();
