@@ -1,5 +1,7 @@
-//! Objective and constraints of Problem 1 at a decision vector, with exact gradients by
-//! forward-mode automatic differentiation (one pass of `W`-wide dual numbers per `W` variables).
+//! Objective and constraints of Problem 1 at a decision vector, with exact gradients: one
+//! forward pass of `W`-wide dual numbers per `W` variables gives the trajectory's tangents and the
+//! constraint Jacobian, and [`Problem::objective_gradient`] turns them into the objective's
+//! gradient by a reverse sweep through the Gramian.
 
 use super::decision::Decision;
 use crate::error::Error;
