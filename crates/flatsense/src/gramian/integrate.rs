@@ -43,15 +43,32 @@ pub fn integrate_information<T: Real, const D: usize>(
     h: f64,
     pattern: &[(usize, usize)],
     jumps: &[usize],
+    coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
+) -> SMatrix<T, D, D> {
+    integrate_with(prior, steps, h, pattern, jumps, coefficients, |_, _| {})
+}
+
+/// The coefficients `(A, Q)` of one step's three RK4 stages: start, midpoint, end.
+type Stages<T, const D: usize> = [(SMatrix<T, D, D>, SMatrix<T, D, D>); 3];
+
+/// [`integrate_information`], showing `each_step` the state at the start of every step and the
+/// step's stage coefficients.
+fn integrate_with<T: Real, const D: usize>(
+    prior: SMatrix<T, D, D>,
+    steps: usize,
+    h: f64,
+    pattern: &[(usize, usize)],
+    jumps: &[usize],
     mut coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
+    mut each_step: impl FnMut(&SMatrix<T, D, D>, &Stages<T, D>),
 ) -> SMatrix<T, D, D> {
     let mut g = prior;
-    let (mut a0, mut q0) = coefficients(0, false);
+    let mut start = coefficients(0, false);
     for i in 0..steps {
-        let mid = coefficients(2 * i + 1, false);
-        let end = coefficients(2 * i + 2, true);
-        g = rk4_step(&g, h, pattern, &(a0, q0), &mid, &end);
-        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
+        let stages = [start, coefficients(2 * i + 1, false), coefficients(2 * i + 2, true)];
+        each_step(&g, &stages);
+        g = rk4_step(&g, h, pattern, &stages[0], &stages[1], &stages[2]);
+        start = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { stages[2] };
     }
     g
 }
@@ -118,7 +135,7 @@ pub struct CoefficientSensitivities<const D: usize> {
     /// `G` after every step (`states[i] = G(t_i)`), kept for the reverse pass
     states: Vec<SMatrix<f64, D, D>>,
     /// the coefficients of every step's three stages
-    stages: Vec<[(SMatrix<f64, D, D>, SMatrix<f64, D, D>); 3]>,
+    stages: Vec<Stages<f64, D>>,
 }
 
 /// Reverse mode (the adjoint) of [`integrate_information`] in `f64`: integrates forward exactly as
@@ -134,22 +151,16 @@ pub fn information_adjoint<const D: usize, E>(
     h: f64,
     pattern: &[(usize, usize)],
     jumps: &[usize],
-    mut coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
+    coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
     sensitivity: impl FnOnce(&SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>, E>,
     out: &mut CoefficientSensitivities<D>,
 ) -> Result<SMatrix<f64, D, D>, E> {
     out.states.clear();
     out.stages.clear();
-    let mut g = prior;
-    let (mut a0, mut q0) = coefficients(0, false);
-    for i in 0..steps {
-        let mid = coefficients(2 * i + 1, false);
-        let end = coefficients(2 * i + 2, true);
-        out.states.push(g);
-        out.stages.push([(a0, q0), mid, end]);
-        g = rk4_step(&g, h, pattern, &(a0, q0), &mid, &end);
-        (a0, q0) = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
-    }
+    let g = integrate_with(prior, steps, h, pattern, jumps, coefficients, |g, stages| {
+        out.states.push(*g);
+        out.stages.push(*stages);
+    });
     let mut g_bar = sensitivity(&g)?;
     let zero = SMatrix::<f64, D, D>::zeros();
     out.samples.clear();
