@@ -1,6 +1,6 @@
 //! Times the phases of one evaluation (sampling, Gramian, constraints) in f64 and in 10-wide
 //! duals, and the reverse-mode objective gradient: `./target/release/examples/phase_times
-//! unicycle as`.
+//! unicycle as [phase] [repetitions]`.
 use flatsense::gramian::Method;
 use flatsense::plan::Decision;
 use flatsense::plan::random::{path_rng, random_feasible};
@@ -14,7 +14,11 @@ use std::time::Instant;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let name = std::env::args().nth(1).unwrap_or_else(|| "unicycle".into());
     let method: Method = std::env::args().nth(2).unwrap_or_else(|| "as".into()).parse()?;
-    let reps = 500;
+    // optional: time only the phases whose label contains the third argument, the fourth times
+    // (for profilers and instruction counters)
+    let only = std::env::args().nth(3).unwrap_or_default();
+    let reps =
+        std::env::args().nth(4).and_then(|r| r.parse().ok()).unwrap_or(if only.is_empty() { 500 } else { 20_000 });
     let scenario = Scenario::load(&name)?;
     let problem = AnyProblem::from_scenario(&scenario)?;
     with_problem!(&problem, |p| {
@@ -25,6 +29,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut traj = Trajectory::new();
         let mut cons = Vec::new();
         let time = |label: &str, f: &mut dyn FnMut()| {
+            if !label.contains(only.as_str()) {
+                f();
+                return;
+            }
             let t = Instant::now();
             for _ in 0..reps {
                 f();

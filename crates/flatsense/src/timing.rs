@@ -181,13 +181,29 @@ fn piece_arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, k: usize, lo:
     let p = c.len() - 1;
     let origin = pp.breaks()[k];
     let (mid, half) = (0.5 * (lo + hi) - origin, 0.5 * (hi - lo));
+    // the derivative's coefficients m c_m in f64
+    let mut dc = [SVector::<f64, K>::zeros(); MAX_DEGREE + 1];
+    for m in 1..=p {
+        dc[m - 1] = c[m].map(|v| v.value()) * m as f64;
+    }
+    let derivative = |x: f64| {
+        let mut d = dc[p - 1];
+        for m in (0..p - 1).rev() {
+            d = d * x + dc[m];
+        }
+        d
+    };
+    if T::NDERIV == 0 {
+        let mut total = 0.0;
+        for (node, weight) in GAUSS {
+            total += weight * derivative(mid + half * node).norm();
+        }
+        return T::cst(total * half);
+    }
     let mut mu = [SVector::<f64, K>::zeros(); MAX_DEGREE + 1];
     for (node, weight) in GAUSS {
         let x = mid + half * node;
-        let mut d = SVector::<f64, K>::zeros();
-        for m in (1..=p).rev() {
-            d = d * x + c[m].map(|v| v.value()) * m as f64;
-        }
+        let d = derivative(x);
         let speed = d.norm();
         if !speed.is_finite() {
             return T::cst(f64::NAN);
@@ -204,7 +220,7 @@ fn piece_arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, k: usize, lo:
     let mut total = T::zero();
     for m in 1..=p {
         for j in 0..K {
-            total += c[m][j] * T::cst(mu[m][j]);
+            total += c[m][j] * mu[m][j];
         }
     }
     total
@@ -224,10 +240,12 @@ pub fn curve_length<T: Real, const K: usize>(
 
 /// Computes the flat jets `xi^(m)(t_j)`, `m = 0..=order`, on the half-step grid of `horizon`.
 ///
-/// For [`TimingLaw::ConstantSpeed`], `s(t_j)` solves `ell(s) = speed t_j` (Newton on a
-/// Gauss–Legendre arc length, 1e-15 relative); its derivatives with respect to the control points
-/// follow by one Newton step in the scalar `T` (implicit function theorem), and the time
-/// derivatives of `s` by Taylor-series arithmetic on `s' = speed / ||gamma'(s)||`.
+/// For [`TimingLaw::ConstantSpeed`], `s(t_j)` solves `ell(s) = speed t_j` in `f64` (a predictor and
+/// second-order inverse-series steps on a Gauss–Legendre arc length, ~1e-16 estimated error); its
+/// derivatives with respect to the control points follow by the implicit function theorem,
+/// `ds = -(d ell) / ||gamma'(s)||` (the value stays the `f64` one, so that `f64` and dual passes
+/// see the same trajectory), and the time derivatives of `s` in closed form (order <= 2) or by
+/// Taylor-series arithmetic on `s' = speed / ||gamma'(s)||`.
 pub fn flat_jets<T: Real, const K: usize>(
     spline: &BSpline,
     points: &[SVector<T, K>],
@@ -243,8 +261,11 @@ pub fn flat_jets<T: Real, const K: usize>(
     let n = horizon.samples();
     let width = order + 1;
     out.order = order;
-    out.values.clear();
-    out.values.resize(n * width, SVector::zeros());
+    // every entry is overwritten below: resize (and zero) only when the shape changes
+    if out.values.len() != n * width {
+        out.values.clear();
+        out.values.resize(n * width, SVector::zeros());
+    }
     out.s.clear();
     out.left.clear();
     let mut pp = Piecewise::new();
@@ -288,14 +309,16 @@ pub fn flat_jets<T: Real, const K: usize>(
             for j in 0..n {
                 let sj = ws.s[j];
                 pp.evaluate(sj, &mut g[..width + 1]);
-                // s as a function of the control points: one Newton step in T
+                // s as a function of the control points (implicit function theorem): the value of
+                // the f64 solve, so that both passes see the same trajectory, and the derivative
+                // -(d ell / d c) / ||gamma'(s)|| of a Newton step in T
                 let s_scalar = if T::NDERIV == 0 {
                     T::cst(sj)
                 } else {
                     length += arc_length(pp, previous, sj);
                     previous = sj;
-                    let target = T::cst(speed * horizon.time(j));
-                    T::cst(sj) - (length - target) / T::cst(g[1].map(|x| x.value()).norm())
+                    let tangent = length - T::cst(length.value());
+                    T::cst(sj) - tangent / g[1].map(|x| x.value()).norm()
                 };
                 let delta = s_scalar - T::cst(sj);
                 for m in 0..width {
@@ -319,6 +342,11 @@ pub fn flat_jets<T: Real, const K: usize>(
 }
 
 /// Finds `s_j` with `ell(s_j) = speed t_j` in `f64`.
+///
+/// From `s_{j-1}`, a second-order predictor of `s(ell)`, then steps of the inverse series to second
+/// order (`s* = s - n - ell'' n^2 / (2 ell')` with the Newton step `n = r / ell'` of the residual
+/// `r`: cubic convergence), each with one Gauss–Legendre arc length. The predictor's error is
+/// `O(d ell^3)`, so one step usually meets the `1e-16` relative error estimate.
 fn solve_arc_length_parameters<const K: usize>(
     pp: &Piecewise<f64, K>,
     speed: f64,
@@ -327,12 +355,13 @@ fn solve_arc_length_parameters<const K: usize>(
 ) -> Result<(), TimingError> {
     s_out.clear();
     s_out.push(0.0);
-    let mut d = [SVector::<f64, K>::zeros(); 3];
+    let mut d = [SVector::<f64, K>::zeros(); 4];
     let (mut s, mut length) = (0.0, 0.0);
+    pp.evaluate(s, &mut d);
     for j in 1..horizon.samples() {
         let target = speed * horizon.time(j);
         let time = horizon.time(j);
-        pp.evaluate(s, &mut d);
+        // `d` holds the derivatives at `s` or within one (tiny) correction step of it
         let speed_s = d[1].norm();
         if !speed_s.is_finite() {
             return Err(TimingError::NonFinite { time });
@@ -340,7 +369,7 @@ fn solve_arc_length_parameters<const K: usize>(
         if speed_s <= 1e-12 {
             return Err(TimingError::ZeroParametricSpeed { time, s });
         }
-        // second-order predictor of s(t): s' = c / |g'|, s'' = -c^2 (g'.g'') / |g'|^4
+        // second-order predictor of s(ell): ds/dell = 1 / |g'|, d2s/dell2 = -(g'.g'') / |g'|^4
         let dc = target - length;
         let start = s;
         let mut next = s + dc / speed_s - 0.5 * dc * dc * d[1].dot(&d[2]) / speed_s.powi(4);
@@ -362,12 +391,19 @@ fn solve_arc_length_parameters<const K: usize>(
             if slope <= 1e-12 || next < start {
                 return Err(TimingError::ZeroParametricSpeed { time, s: next });
             }
-            let step = residual / slope;
+            // ell' = |g'|, ell'' = g'.g'' / |g'|, ell''' = (|g''|^2 + g'.g''' - ell''^2) / |g'|
+            let second = d[1].dot(&d[2]) / slope;
+            let third = (d[2].norm_squared() + d[1].dot(&d[3]) - second * second) / slope;
+            let (a2, a3) = (second / slope, third / slope);
+            let newton = residual / slope;
+            let step = newton + 0.5 * a2 * newton * newton;
+            let piece_used = pp.piece(next);
             next -= step;
-            // Newton's error after this step is |ell'' / (2 ell')| step^2 to leading order, with
-            // ell' = ||g'|| and ell'' = g' . g'' / ||g'||: stop once that is below 1e-16
-            let error = 0.5 * (d[1].dot(&d[2]) / (slope * slope)).abs() * step * step;
-            if error < 1e-16 * (1.0 + next.abs()) || step.abs() < 1e-15 * (1.0 + next.abs()) {
+            // the series' next term, |a2^2 / 2 - a3 / 6| n^3, estimates the error left, provided
+            // the step stays in the piece whose derivatives it used (g'' jumps at the breaks)
+            let error = (0.5 * a2 * a2 - a3 / 6.0).abs() * newton.abs().powi(3);
+            let same_piece = pp.piece(next) == piece_used;
+            if same_piece && error < 1e-16 * (1.0 + next.abs()) || step.abs() < 1e-15 * (1.0 + next.abs()) {
                 // the piece to the corrected `next`, to the same order
                 piece -= residual;
                 break;
