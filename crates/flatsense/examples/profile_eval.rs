@@ -1,4 +1,5 @@
-//! Repeats one objective + gradient evaluation (for profilers).
+//! Repeats one objective + gradient evaluation (for profilers):
+//! `./target/release/examples/profile_eval unicycle as [repetitions] [gradient]`.
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};
 use flatsense::plan::{Decision, Evaluator};
@@ -10,6 +11,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let name = std::env::args().nth(1).unwrap_or_else(|| "unicycle".into());
     let method: Method = std::env::args().nth(2).unwrap_or_else(|| "as".into()).parse()?;
     let reps: usize = std::env::args().nth(3).and_then(|a| a.parse().ok()).unwrap_or(200);
+    // optional fourth argument `gradient`: time only value + gradient (for instruction counters)
+    let value_reps = if std::env::args().nth(4).as_deref() == Some("gradient") { 0 } else { reps };
     let scenario = Scenario::load(&name)?;
     let problem = AnyProblem::from_scenario(&scenario)?;
     with_problem!(&problem, |p| {
@@ -25,10 +28,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let grad = t.elapsed().as_secs_f64() / reps as f64;
         let t = std::time::Instant::now();
-        for _ in 0..reps {
+        for _ in 0..value_reps {
             ev.evaluate(&x0)?;
         }
-        let value = t.elapsed().as_secs_f64() / reps as f64;
+        let value = t.elapsed().as_secs_f64() / value_reps.max(1) as f64;
         println!("{name} {method}: value {:.1} us, value+gradient {:.1} us", value * 1e6, grad * 1e6);
     });
     Ok(())

@@ -289,23 +289,20 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
     fn evaluate_piece(&self, k: usize, s: f64, out: &mut [SVector<T, K>]) {
         let p1 = self.degree + 1;
         let c = &self.coeffs[k * p1..(k + 1) * p1];
-        let x = s - self.breaks[k];
+        let x = T::cst(s - self.breaks[k]);
         for (j, o) in out.iter_mut().enumerate() {
             if j > self.degree {
                 *o = SVector::zeros();
                 continue;
             }
-            // sum_{m >= j} c_m m!/(m-j)! x^(m-j), by Horner from the top (f64 factors: a dual
-            // times an f64 costs half a dual product)
+            // sum_{m >= j} c_m m!/(m-j)! x^(m-j), by Horner from the top
             let mut acc = SVector::<T, K>::zeros();
             for m in (j..=self.degree).rev() {
                 let mut f = 1.0;
                 for t in (m - j + 1)..=m {
                     f *= t as f64;
                 }
-                for d in 0..K {
-                    acc[d] = acc[d] * x + c[m][d] * f;
-                }
+                acc = acc * x + c[m] * T::cst(f);
             }
             *o = acc;
         }
