@@ -346,7 +346,9 @@ pub fn flat_jets<T: Real, const K: usize>(
 /// From `s_{j-1}`, a second-order predictor of `s(ell)`, then steps of the inverse series to second
 /// order (`s* = s - n - ell'' n^2 / (2 ell')` with the Newton step `n = r / ell'` of the residual
 /// `r`: cubic convergence), each with one Gauss–Legendre arc length. The predictor's error is
-/// `O(d ell^3)`, so one step usually meets the `1e-16` relative error estimate.
+/// `O(d ell^3)`, so one step usually meets the `1e-16` relative error estimate; what is left is the
+/// quadrature's own error (the root is that of the Gauss arc length, whose slope differs slightly
+/// from `||gamma'||`: ~1e-13 in `s` on sharply bending starts).
 fn solve_arc_length_parameters<const K: usize>(
     pp: &Piecewise<f64, K>,
     speed: f64,
@@ -403,7 +405,7 @@ fn solve_arc_length_parameters<const K: usize>(
             // the step stays in the piece whose derivatives it used (g'' jumps at the breaks)
             let error = (0.5 * a2 * a2 - a3 / 6.0).abs() * newton.abs().powi(3);
             let same_piece = pp.piece(next) == piece_used;
-            if same_piece && error < 1e-16 * (1.0 + next.abs()) || step.abs() < 1e-15 * (1.0 + next.abs()) {
+            if (same_piece && error < 1e-16 * (1.0 + next.abs())) || step.abs() < 1e-15 * (1.0 + next.abs()) {
                 // the piece to the corrected `next`, to the same order
                 piece -= residual;
                 break;
