@@ -38,6 +38,8 @@ pub struct RangeSensor {
     /// lower-triangular `L` with `L L^T = W`, the information weight of one sample
     weight_factor: DMatrix<f64>,
     weight: DMatrix<f64>,
+    /// upper-triangular `C = sqrt(dT) L^T` with `C^T C = R^-1` and `C R C^T = I`
+    whitening: DMatrix<f64>,
 }
 
 impl RangeSensor {
@@ -57,7 +59,8 @@ impl RangeSensor {
         let inv = covariance.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.inverse();
         let weight = inv / dt;
         let weight_factor = weight.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.l();
-        Ok(Self { markers, covariance, weight_factor, weight })
+        let whitening = weight_factor.transpose() * dt.sqrt();
+        Ok(Self { markers, covariance, weight_factor, weight, whitening })
     }
 
     /// The markers, m.
@@ -78,6 +81,12 @@ impl RangeSensor {
     /// The per-sample measurement covariance `R`, m^2.
     pub fn covariance(&self) -> &DMatrix<f64> {
         &self.covariance
+    }
+
+    /// The whitening `C` (upper triangular, `C^T C = R^-1`): the measurements `C z` have unit
+    /// covariance, so a filter can take them one at a time.
+    pub fn whitening(&self) -> &DMatrix<f64> {
+        &self.whitening
     }
 
     /// The continuous-time weight `W = (R dT)^-1`.

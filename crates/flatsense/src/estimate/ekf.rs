@@ -150,15 +150,15 @@ where
     e
 }
 
-/// The range Jacobian `H_p` (p x 2) and the innovation `z - h(p)` at the estimated position `p`,
-/// shared by both filters' updates.
+/// The range gradients (rows of `H_p`, p x 2) and the innovation `z - h(p)` at the estimated
+/// position `p`, shared by both filters' updates.
 pub(crate) fn range_innovation(
     sensor: &RangeSensor,
     z: &DVector<f64>,
     p: &SVector<f64, 2>,
     filter: EstimatorKind,
     step: usize,
-) -> Result<(DMatrix<f64>, DVector<f64>), EstimateError> {
+) -> Result<(Vec<SVector<f64, 2>>, Vec<f64>), EstimateError> {
     if z.len() != sensor.len() {
         return Err(EstimateError::Dimension {
             what: "ranges per measurement",
@@ -166,51 +166,53 @@ pub(crate) fn range_innovation(
             found: z.len(),
         });
     }
-    let hp = position_jacobian(sensor, p).ok_or(EstimateError::ThroughMarker { filter, step })?;
-    Ok((hp, z - sensor.measure(p)))
-}
-
-/// Range Jacobian rows `H_p` (p x 2) at the planar position `p`; `None` on a marker.
-pub(crate) fn position_jacobian(sensor: &RangeSensor, p: &SVector<f64, 2>) -> Option<DMatrix<f64>> {
     let clearance = sensor.clearance(p);
     if clearance.is_nan() || clearance < MARKER_CLEARANCE {
-        return None;
+        return Err(EstimateError::ThroughMarker { filter, step });
     }
-    let mut h = DMatrix::zeros(sensor.len(), 2);
-    for i in 0..sensor.len() {
-        let g = sensor.range_gradient(i, p);
-        h[(i, 0)] = g[0];
-        h[(i, 1)] = g[1];
-    }
-    Some(h)
+    let rows = (0..sensor.len()).map(|i| sensor.range_gradient(i, p)).collect();
+    let innovation = (0..sensor.len()).map(|i| z[i] - sensor.range(i, p)).collect();
+    Ok((rows, innovation))
 }
 
-/// Joseph-form Kalman update of `(x, P)` with Jacobian `h` (p x D), innovation `z - h(x)` and
-/// measurement covariance `r`: `K = P H^T S^-1`, `S = H P H^T + R`, `x += K nu`,
-/// `P = (I - K H) P (I - K H)^T + K R K^T`. `None` if `S` is not positive definite.
+/// Kalman update of `(x, P)` with the measurement Jacobian rows `h` (p rows of length D),
+/// innovation `z - h(x)` and measurement covariance `R = (C^T C)^-1` given by its whitening `C`
+/// ([`RangeSensor::whitening`]). The whitened measurements `C z` have unit covariance, so they
+/// are taken one at a time, each by the Joseph form `P = (I - k h) P (I - k h)^T + k k^T`,
+/// `k = P h^T / (h P h^T + 1)`, against the same linearisation (the innovation of row `i` is
+/// corrected by `h_i` times the update so far): in exact arithmetic this is the batch update
+/// `K = P H^T S^-1`, `S = H P H^T + R`, with fixed-size arithmetic only. `None` if an innovation
+/// variance is not positive and finite.
 pub(crate) fn joseph_update<const D: usize>(
     x: &mut SVector<f64, D>,
     p: &mut SMatrix<f64, D, D>,
-    h: &DMatrix<f64>,
-    innovation: &DVector<f64>,
-    r: &DMatrix<f64>,
+    h: &[SVector<f64, D>],
+    innovation: &[f64],
+    whitening: &DMatrix<f64>,
 ) -> Option<()> {
-    let pd = DMatrix::from_fn(D, D, |i, j| p[(i, j)]);
-    let pht = &pd * h.transpose();
-    let s = h * &pht + r;
-    if s.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    // K^T = S^-1 (P H^T)^T since S and P are symmetric
-    let gain = s.cholesky()?.solve(&pht.transpose()).transpose();
-    let dx = &gain * innovation;
-    let ikh = DMatrix::<f64>::identity(D, D) - &gain * h;
-    let updated = &ikh * pd * ikh.transpose() + &gain * r * gain.transpose();
-    for i in 0..D {
-        x[i] += dx[i];
-        for j in 0..D {
-            p[(i, j)] = 0.5 * (updated[(i, j)] + updated[(j, i)]);
+    let prior = *x;
+    for i in 0..h.len() {
+        // row i of C H and of C (z - h(x)); C is upper triangular
+        let mut row = SVector::<f64, D>::zeros();
+        let mut nu = 0.0;
+        for j in i..h.len() {
+            let c = whitening[(i, j)];
+            if c != 0.0 {
+                row += h[j] * c;
+                nu += c * innovation[j];
+            }
         }
+        nu -= row.dot(&(*x - prior));
+        let ph = *p * row;
+        let s = row.dot(&ph) + 1.0;
+        if !(s.is_finite() && s > 0.0) {
+            return None;
+        }
+        let gain = ph / s;
+        *x += gain * nu;
+        let a = SMatrix::<f64, D, D>::identity() - gain * row.transpose();
+        let updated = a * *p * a.transpose() + gain * gain.transpose();
+        *p = (updated + updated.transpose()) * 0.5;
     }
     Some(())
 }
@@ -258,9 +260,11 @@ impl<const N: usize> Ekf<N> {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
         let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
-        let mut h = DMatrix::zeros(sensor.len(), N);
-        h.columns_mut(0, 2).copy_from(&hp);
-        joseph_update(&mut self.q_hat, &mut self.covariance, &h, &innovation, sensor.covariance())
+        let h: Vec<SVector<f64, N>> = hp
+            .iter()
+            .map(|g| SVector::from_fn(|j, _| if j < 2 { g[j] } else { 0.0 }))
+            .collect();
+        joseph_update(&mut self.q_hat, &mut self.covariance, &h, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()
     }
@@ -422,6 +426,35 @@ mod tests {
         }
         // the ranges pin the position: its variance is of the order of R
         assert!(ekf.covariance()[(0, 0)] < 1e-12 && ekf.covariance()[(1, 1)] < 1e-12);
+    }
+
+    #[test]
+    fn sequential_whitened_updates_equal_the_batch_kalman_update() {
+        // three markers with correlated noise: the whitening C is a full upper triangle
+        let markers = vec![[0.0, 0.0], [0.0, 5.0], [4.0, 1.0]];
+        let r = DMatrix::from_row_slice(3, 3, &[0.1, 0.03, -0.02, 0.03, 0.2, 0.05, -0.02, 0.05, 0.15]);
+        let sensor = RangeSensor::new(markers, r.clone(), 0.1).expect("R is SPD");
+        let c = sensor.whitening();
+        assert_relative_eq!(c * &r * c.transpose(), DMatrix::identity(3, 3), epsilon = 1e-12);
+        let p0 = SMatrix::<f64, 4, 4>::from_fn(|i, j| if i == j { 0.3 + 0.1 * i as f64 } else { 0.02 * (i + j) as f64 });
+        let x0 = SVector::from([1.0, 2.0, 0.3, -0.5]);
+        let rows: Vec<SVector<f64, 4>> =
+            (0..3).map(|i| SVector::from_fn(|j, _| ((i + 1) * (j + 2)) as f64 * 0.1 - 0.3)).collect();
+        let innovation = [0.4, -0.2, 0.1];
+        let (mut x, mut p) = (x0, p0);
+        joseph_update(&mut x, &mut p, &rows, &innovation, c).expect("positive innovation variances");
+        let h = DMatrix::from_fn(3, 4, |i, j| rows[i][j]);
+        let pd = DMatrix::from_fn(4, 4, |i, j| p0[(i, j)]);
+        let s = &h * &pd * h.transpose() + &r;
+        let gain = &pd * h.transpose() * s.try_inverse().expect("S is regular");
+        let expected_x = DVector::from_column_slice(x0.as_slice()) + &gain * DVector::from_column_slice(&innovation);
+        let expected_p = (DMatrix::identity(4, 4) - &gain * &h) * &pd;
+        for i in 0..4 {
+            assert_relative_eq!(x[i], expected_x[i], epsilon = 1e-12);
+            for j in 0..4 {
+                assert_relative_eq!(p[(i, j)], expected_p[(i, j)], epsilon = 1e-12);
+            }
+        }
     }
 
     #[test]

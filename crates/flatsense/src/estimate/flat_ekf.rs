@@ -17,7 +17,7 @@ use super::ekf::{EstimateError, Estimator, EstimatorKind, joseph_update, range_i
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
 use crate::sensor::RangeSensor;
-use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{DVector, SMatrix, SVector};
 
 /// Singularity margins at or below this value count as singular (as when sampling a trajectory).
 const SINGULAR_MARGIN: f64 = 1e-12;
@@ -115,9 +115,11 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
         // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
-        let j_position = DMatrix::from_fn(2, NE, |i, j| self.j_eta[(i, j)]);
-        let h = hp * j_position;
-        joseph_update(&mut self.eta_hat, &mut self.p_eta, &h, &innovation, sensor.covariance())
+        let h: Vec<SVector<f64, NE>> = hp
+            .iter()
+            .map(|g| SVector::from_fn(|j, _| g[0] * self.j_eta[(0, j)] + g[1] * self.j_eta[(1, j)]))
+            .collect();
+        joseph_update(&mut self.eta_hat, &mut self.p_eta, &h, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)
     }
@@ -198,6 +200,7 @@ impl<const N: usize, const K: usize, const NE: usize> Estimator<N> for FlatEkf<N
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
     use crate::model::{PlanarQuadrotor, Unicycle};
     use approx::assert_relative_eq;
 
