@@ -85,6 +85,16 @@ impl Sampler {
         &self.spline
     }
 
+    /// The same sampler over the first `steps` steps of its horizon (`T`, `dT` and the timing law
+    /// unchanged; at most the full horizon): its samples are the full horizon's samples at
+    /// `t <= steps dT`, bit for bit (the arc-length solve and the angle unwrapping run forward in
+    /// time), so a violation it finds is one of the full trajectory.
+    pub fn prefix(&self, steps: usize) -> Sampler {
+        let mut prefix = self.clone();
+        prefix.horizon.steps = steps.min(self.horizon.steps);
+        prefix
+    }
+
     /// The horizon.
     pub fn horizon(&self) -> &Horizon {
         &self.horizon

@@ -188,3 +188,37 @@ fn planned_initial_state_is_the_nominal_one() {
     unicycle.sampler().sample(&unicycle.model, &bent, &mut traj).expect("regular");
     assert!(unicycle.initial_mismatch(&traj) > 1e-2);
 }
+
+/// A prefix sampler (the random paths' early screen) reproduces the first samples of the full
+/// horizon bit for bit, for both robots and both timing laws.
+#[test]
+fn a_prefix_of_the_horizon_samples_the_same_trajectory() {
+    fn check<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+        model: &M,
+        full: &Sampler,
+        path: &[SVector<f64, K>],
+    ) {
+        let (mut whole, mut part) = (Trajectory::new(), Trajectory::new());
+        full.clone().sample(model, path, &mut whole).expect("regular");
+        let steps = full.horizon().steps / 3;
+        let mut prefix = full.prefix(steps);
+        assert_eq!(prefix.horizon().steps, steps);
+        assert_eq!(full.prefix(10 * steps).horizon().steps, full.horizon().steps, "at most the full horizon");
+        prefix.sample(model, path, &mut part).expect("regular");
+        assert_eq!(part.len(), 2 * steps + 1);
+        for j in 0..part.len() {
+            assert_eq!(part.state[j], whole.state[j], "state at sample {j}");
+            assert_eq!(part.input[j], whole.input[j], "input at sample {j}");
+            assert_eq!(part.margin[j], whole.margin[j], "margin at sample {j}");
+        }
+        assert_eq!(part.jets.curve_length, whole.jets.curve_length);
+    }
+    let unicycle = unicycle_problem();
+    let quadrotor = quadrotor_problem();
+    let (u, q) = (points(&UNICYCLE_PATH), points(&QUADROTOR_PATH));
+    check(&unicycle.model, &unicycle.sampler(), &u);
+    check(&quadrotor.model, &quadrotor.sampler(), &q);
+    let s = unicycle.sampler();
+    let uniform = Sampler::new(s.spline().clone(), TimingLaw::Uniform, *s.horizon(), 2);
+    check(&unicycle.model, &uniform, &u);
+}

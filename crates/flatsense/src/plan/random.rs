@@ -81,19 +81,28 @@ where
     R: Rng,
 {
     let mut sampler = problem.sampler();
+    // most draws break a bound early on (the unicycle: half of them within the first 15 % of
+    // the horizon): a draw is first screened on the first third of the horizon, whose samples
+    // are those of the full one, so the draws accepted are exactly those of the full check
+    let full_steps = sampler.horizon().steps;
+    let mut screen = sampler.prefix(full_steps / 3);
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let mut points = Vec::new();
     let mut g = Vec::new();
+    let feasible = |traj: &Trajectory<f64, N, K, NE>, g: &mut Vec<f64>| {
+        problem.constraints(traj, g);
+        g.iter().all(|v| *v <= 1e-9)
+            && traj.state.iter().all(|q| problem.info.sensor.clearance(&SVector::from([q[0], q[1]])) > 1e-6)
+    };
     for _ in 0..settings.max_attempts {
         let x = draw(problem, decision, settings, rng);
         decision.control_points(problem, &x, &mut points);
-        if sampler.sample(&problem.model, &points, &mut traj).is_err() {
+        if screen.horizon().steps < full_steps
+            && (screen.sample(&problem.model, &points, &mut traj).is_err() || !feasible(&traj, &mut g))
+        {
             continue;
         }
-        problem.constraints(&traj, &mut g);
-        if g.iter().all(|v| *v <= 1e-9)
-            && traj.state.iter().all(|q| problem.info.sensor.clearance(&SVector::from([q[0], q[1]])) > 1e-6)
-        {
+        if sampler.sample(&problem.model, &points, &mut traj).is_ok() && feasible(&traj, &mut g) {
             return Ok(x);
         }
     }
