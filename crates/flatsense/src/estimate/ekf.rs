@@ -260,10 +260,8 @@ impl<const N: usize> Ekf<N> {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
         let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
-        let h: Vec<SVector<f64, N>> = hp
-            .iter()
-            .map(|g| SVector::from_fn(|j, _| if j < 2 { g[j] } else { 0.0 }))
-            .collect();
+        let h: Vec<SVector<f64, N>> =
+            hp.iter().map(|g| SVector::from_fn(|j, _| if j < 2 { g[j] } else { 0.0 })).collect();
         joseph_update(&mut self.q_hat, &mut self.covariance, &h, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()
@@ -436,7 +434,8 @@ mod tests {
         let sensor = RangeSensor::new(markers, r.clone(), 0.1).expect("R is SPD");
         let c = sensor.whitening();
         assert_relative_eq!(c * &r * c.transpose(), DMatrix::identity(3, 3), epsilon = 1e-12);
-        let p0 = SMatrix::<f64, 4, 4>::from_fn(|i, j| if i == j { 0.3 + 0.1 * i as f64 } else { 0.02 * (i + j) as f64 });
+        let p0 =
+            SMatrix::<f64, 4, 4>::from_fn(|i, j| if i == j { 0.3 + 0.1 * i as f64 } else { 0.02 * (i + j) as f64 });
         let x0 = SVector::from([1.0, 2.0, 0.3, -0.5]);
         let rows: Vec<SVector<f64, 4>> =
             (0..3).map(|i| SVector::from_fn(|j, _| ((i + 1) * (j + 2)) as f64 * 0.1 - 0.3)).collect();

@@ -115,10 +115,8 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
         // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
-        let h: Vec<SVector<f64, NE>> = hp
-            .iter()
-            .map(|g| SVector::from_fn(|j, _| g[0] * self.j_eta[(0, j)] + g[1] * self.j_eta[(1, j)]))
-            .collect();
+        let h: Vec<SVector<f64, NE>> =
+            hp.iter().map(|g| SVector::from_fn(|j, _| g[0] * self.j_eta[(0, j)] + g[1] * self.j_eta[(1, j)])).collect();
         joseph_update(&mut self.eta_hat, &mut self.p_eta, &h, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)
@@ -200,9 +198,9 @@ impl<const N: usize, const K: usize, const NE: usize> Estimator<N> for FlatEkf<N
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::DMatrix;
     use crate::model::{PlanarQuadrotor, Unicycle};
     use approx::assert_relative_eq;
+    use nalgebra::DMatrix;
 
     fn quadrotor_start() -> (PlanarQuadrotor, SVector<f64, 8>, SMatrix<f64, 8, 8>) {
         let qe = SVector::from([9.8, 1.3, 0.2, -0.1, 0.15, -0.2, 5.2, 0.3]);
