@@ -1,0 +1,47 @@
+//! One estimator run (`ekf`, `flat_ekf`: every prediction and update over the horizon) per case on
+//! the executed first seeded random feasible start, with fixed noise draws (issue 4: the filters
+//! are 20 runs x 2 estimators x 3 methods of every Monte-Carlo path).
+//!
+//! `cargo bench -p flatsense --bench estimator [-- FILTER]`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use flatsense::estimate::{EstimatorKind, execute, measurements, run_estimator};
+use flatsense::gramian::Method;
+use flatsense::plan::{Evaluator, InitialGuess};
+use flatsense::problem::AnyProblem;
+use flatsense::scenario::Scenario;
+use flatsense::trajectory::Trajectory;
+use flatsense::with_problem;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+
+/// Letter Case A and Case B.
+const CASES: [&str; 2] = ["unicycle", "quadrotor"];
+
+fn estimator(c: &mut Criterion) {
+    for name in CASES {
+        let scenario = Scenario::load(name).unwrap_or_else(|e| panic!("scenario {name}: {e}"));
+        let any = AnyProblem::from_scenario(&scenario).unwrap_or_else(|e| panic!("scenario {name}: {e}"));
+        with_problem!(&any, |p| {
+            let x0 = p.initial_decision(InitialGuess::Random { seed: 1, index: 0 }).expect("a random feasible start");
+            let points = Evaluator::new(p, Method::As).control_points(&x0);
+            let mut traj = Trajectory::new();
+            p.sampler().sample(&p.model, &points, &mut traj).expect("sampling");
+            let truth = execute(&p.model, &traj);
+            let z = measurements(&p.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7)).expect("R is SPD");
+            // the filters start on the truth: the bench times the filter, not its divergence
+            let q_hat0 = truth[0];
+            let mut group = c.benchmark_group(format!("estimator/{name}"));
+            for kind in EstimatorKind::ALL {
+                group.bench_function(kind.name(), |b| {
+                    b.iter(|| run_estimator(kind, p, black_box(&traj), &truth, &z, &q_hat0).expect("the filter runs"))
+                });
+            }
+            group.finish();
+        });
+    }
+}
+
+criterion_group!(benches, estimator);
+criterion_main!(benches);
