@@ -175,33 +175,36 @@ pub(crate) fn range_innovation(
     Ok((rows, innovation))
 }
 
-/// Kalman update of `(x, P)` with the measurement Jacobian rows `h` (p rows of length D),
-/// innovation `z - h(x)` and measurement covariance `R = (C^T C)^-1` given by its whitening `C`
-/// ([`RangeSensor::whitening`]). The whitened measurements `C z` have unit covariance, so they
-/// are taken one at a time, each by the Joseph form `P = (I - k h) P (I - k h)^T + k k^T`,
-/// `k = P h^T / (h P h^T + 1)`, against the same linearisation (the innovation of row `i` is
-/// corrected by `h_i` times the update so far): in exact arithmetic this is the batch update
-/// `K = P H^T S^-1`, `S = H P H^T + R`, with fixed-size arithmetic only. `None` if an innovation
-/// variance is not positive and finite.
+/// Kalman update of `(x, P)` with the range Jacobian `H = H_p M`: the range gradients `h_p` (rows
+/// of `H_p`, p x 2) and the map `M` (2 x D) from the state to the planar position's differential
+/// (`[I 0]` for `q`, the position rows of `J_eta` for `eta`); innovation `z - h(x)` and measurement
+/// covariance `R = (C^T C)^-1` given by its whitening `C` ([`RangeSensor::whitening`]). The whitened
+/// measurements `C z` have unit covariance, so they are taken one at a time, each by the Joseph
+/// form `P = (I - k h) P (I - k h)^T + k k^T`, `k = P h^T / (h P h^T + 1)`, against the same
+/// linearisation (the innovation of row `i` is corrected by `h_i` times the update so far): in
+/// exact arithmetic this is the batch update `K = P H^T S^-1`, `S = H P H^T + R`, with fixed-size
+/// arithmetic only. `None` if an innovation variance is not positive and finite.
 pub(crate) fn joseph_update<const D: usize>(
     x: &mut SVector<f64, D>,
     p: &mut SMatrix<f64, D, D>,
-    h: &[SVector<f64, D>],
+    h_position: &[SVector<f64, 2>],
+    position_map: &SMatrix<f64, 2, D>,
     innovation: &[f64],
     whitening: &DMatrix<f64>,
 ) -> Option<()> {
     let prior = *x;
-    for i in 0..h.len() {
-        // row i of C H and of C (z - h(x)); C is upper triangular
-        let mut row = SVector::<f64, D>::zeros();
+    for i in 0..h_position.len() {
+        // row i of C H_p and of C (z - h(x)); C is upper triangular
+        let mut row_position = SVector::<f64, 2>::zeros();
         let mut nu = 0.0;
-        for j in i..h.len() {
+        for j in i..h_position.len() {
             let c = whitening[(i, j)];
             if c != 0.0 {
-                row += h[j] * c;
+                row_position += h_position[j] * c;
                 nu += c * innovation[j];
             }
         }
+        let row = position_map.transpose() * row_position;
         nu -= row.dot(&(*x - prior));
         let ph = *p * row;
         let s = row.dot(&ph) + 1.0;
@@ -260,9 +263,9 @@ impl<const N: usize> Ekf<N> {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
         let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
-        let h: Vec<SVector<f64, N>> =
-            hp.iter().map(|g| SVector::from_fn(|j, _| if j < 2 { g[j] } else { 0.0 })).collect();
-        joseph_update(&mut self.q_hat, &mut self.covariance, &h, &innovation, sensor.whitening())
+        // H = [H_p 0]
+        let position = SMatrix::<f64, 2, N>::from_fn(|i, j| if i == j { 1.0 } else { 0.0 });
+        joseph_update(&mut self.q_hat, &mut self.covariance, &hp, &position, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()
     }
@@ -437,12 +440,14 @@ mod tests {
         let p0 =
             SMatrix::<f64, 4, 4>::from_fn(|i, j| if i == j { 0.3 + 0.1 * i as f64 } else { 0.02 * (i + j) as f64 });
         let x0 = SVector::from([1.0, 2.0, 0.3, -0.5]);
-        let rows: Vec<SVector<f64, 4>> =
-            (0..3).map(|i| SVector::from_fn(|j, _| ((i + 1) * (j + 2)) as f64 * 0.1 - 0.3)).collect();
+        let rows: Vec<SVector<f64, 2>> =
+            vec![SVector::from([0.6, -0.8]), SVector::from([0.1, 0.9]), SVector::from([-1.0, 0.2])];
+        let map = SMatrix::<f64, 2, 4>::from_row_slice(&[1.0, 0.2, -0.3, 0.5, 0.1, 0.9, 0.4, -0.6]);
         let innovation = [0.4, -0.2, 0.1];
         let (mut x, mut p) = (x0, p0);
-        joseph_update(&mut x, &mut p, &rows, &innovation, c).expect("positive innovation variances");
-        let h = DMatrix::from_fn(3, 4, |i, j| rows[i][j]);
+        joseph_update(&mut x, &mut p, &rows, &map, &innovation, c).expect("positive innovation variances");
+        let hp = DMatrix::from_fn(3, 2, |i, j| rows[i][j]);
+        let h = hp * DMatrix::from_fn(2, 4, |i, j| map[(i, j)]);
         let pd = DMatrix::from_fn(4, 4, |i, j| p0[(i, j)]);
         let s = &h * &pd * h.transpose() + &r;
         let gain = &pd * h.transpose() * s.try_inverse().expect("S is regular");

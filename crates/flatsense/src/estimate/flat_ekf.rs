@@ -115,9 +115,8 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
         let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
         // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
-        let h: Vec<SVector<f64, NE>> =
-            hp.iter().map(|g| SVector::from_fn(|j, _| g[0] * self.j_eta[(0, j)] + g[1] * self.j_eta[(1, j)])).collect();
-        joseph_update(&mut self.eta_hat, &mut self.p_eta, &h, &innovation, sensor.whitening())
+        let position = self.j_eta.fixed_rows::<2>(0).into_owned();
+        joseph_update(&mut self.eta_hat, &mut self.p_eta, &hp, &position, &innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)
     }
