@@ -31,6 +31,7 @@ pub mod real;
 pub mod scenario;
 pub mod sensor;
 pub mod spline;
+pub mod tangent;
 pub mod taylor;
 pub mod timing;
 pub mod trajectory;

@@ -1,7 +1,8 @@
 //! The scalar abstraction shared by `f64` and num-dual's dual numbers.
 
+use crate::tangent::Tangent;
 use nalgebra::{Const, SMatrix, SVector};
-use num_dual::{Derivative, Dual, DualNum, DualVec};
+use num_dual::{Dual, DualNum};
 
 /// A real scalar: `f64` or a (possibly nested) forward-mode dual number of num-dual.
 ///
@@ -22,26 +23,27 @@ pub trait Real: DualNum<Primitive = f64> + Copy + nalgebra::Scalar + Send + Sync
 
 impl<T: DualNum<Primitive = f64> + Copy + nalgebra::Scalar + Send + Sync> Real for T {}
 
-/// A dual number carrying `W` directional derivatives, the scalar of gradient passes.
-pub type Grad<const W: usize> = DualVec<f64, Const<W>>;
+/// A dual number carrying `W` directional derivatives, the scalar of gradient passes
+/// ([`Tangent`]: always-present derivative storage, cheaper than num-dual's `DualVec` here).
+pub type Grad<const W: usize> = Tangent<f64, Const<W>>;
 
 /// Seeds a dual number `value + sum_j seed_j eps_j`.
 pub fn seeded<const W: usize>(value: f64, seed: &SVector<f64, W>) -> Grad<W> {
-    DualVec::new(value, Derivative::some(*seed))
+    Tangent::from_parts(value, *seed)
 }
 
-/// The derivative part of a gradient dual (zeros when it carries none).
+/// The derivative part of a gradient dual.
 pub fn derivative_of<const W: usize>(x: &Grad<W>) -> SVector<f64, W> {
-    x.eps.0.unwrap_or_else(SVector::zeros)
+    x.eps.0
 }
 
 /// Seeds a dual number with the unit derivative in direction `index` (`index >= W`: none).
 pub fn unit<const W: usize>(value: f64, index: usize) -> Grad<W> {
+    let mut eps = SVector::<f64, W>::zeros();
     if index < W {
-        DualVec::new(value, Derivative::derivative_generic(Const::<W>, Const::<1>, index))
-    } else {
-        DualVec::from_re(value)
+        eps[index] = 1.0;
     }
+    Tangent::from_parts(value, eps)
 }
 
 /// The Jacobian `df/dx` (`M x N`) of `f` at `x` by forward-mode automatic differentiation: one
