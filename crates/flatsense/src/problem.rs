@@ -294,20 +294,26 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// in place, `omega` in the thousands of rad/s) between two samples.
     pub fn constraints<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, out: &mut Vec<T>) {
         out.clear();
+        self.for_each_constraint(traj, |g| out.push(g));
+    }
+
+    /// Hands the constraints of [`Problem::constraints`] to `sink` one by one, in the same order
+    /// (so that a gradient pass can write values and Jacobian rows in place).
+    pub fn for_each_constraint<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, mut sink: impl FnMut(T)) {
         for j in 0..traj.len() {
             let (q, u) = (&traj.state[j], &traj.input[j]);
             for &(c, lo, hi) in &self.state_bounds {
-                out.push(T::cst(lo) - q[c]);
-                out.push(q[c] - T::cst(hi));
+                sink(T::cst(lo) - q[c]);
+                sink(q[c] - T::cst(hi));
             }
             for &(c, lo, hi) in &self.input_bounds {
-                out.push(T::cst(lo) - u[c]);
-                out.push(u[c] - T::cst(hi));
+                sink(T::cst(lo) - u[c]);
+                sink(u[c] - T::cst(hi));
             }
-            out.push(T::cst(self.singularity_margin) - traj.margin[j]);
+            sink(T::cst(self.singularity_margin) - traj.margin[j]);
         }
         if let TimingLaw::ConstantSpeed { speed } = self.law {
-            out.push(T::cst(speed * self.horizon.duration) - traj.jets.curve_length);
+            sink(T::cst(speed * self.horizon.duration) - traj.jets.curve_length);
         }
     }
 

@@ -120,12 +120,25 @@ pub struct Jets<T, const K: usize> {
     /// samples that fall on a spline knot, where `xi^(alpha)` jumps, with the left-limit jet
     /// there (same layout as one jet of `values`)
     pub left: Vec<(usize, Vec<SVector<T, K>>)>,
+    /// work memory kept between calls: the piecewise form of the curve, and of its `f64` values
+    pieces: Piecewise<T, K>,
+    value_pieces: Piecewise<f64, K>,
+    value_points: Vec<SVector<f64, K>>,
 }
 
 impl<T: Real, const K: usize> Jets<T, K> {
     /// Empty buffers, to be filled by [`flat_jets`].
     pub fn new() -> Self {
-        Self { order: 0, values: Vec::new(), s: Vec::new(), curve_length: T::zero(), left: Vec::new() }
+        Self {
+            order: 0,
+            values: Vec::new(),
+            s: Vec::new(),
+            curve_length: T::zero(),
+            left: Vec::new(),
+            pieces: Piecewise::new(),
+            value_pieces: Piecewise::new(),
+            value_points: Vec::new(),
+        }
     }
     /// The jet `xi, xi', ..., xi^(r)` at half-step sample `j` (right limit on a knot).
     pub fn at(&self, j: usize) -> &[SVector<T, K>] {
@@ -268,9 +281,11 @@ pub fn flat_jets<T: Real, const K: usize>(
     }
     out.s.clear();
     out.left.clear();
-    let mut pp = Piecewise::new();
-    spline.piecewise(points, &mut ws.basis, &mut pp);
-    let pp = &pp;
+    // the buffers are taken out of `out` while its other fields are written (an early return
+    // only costs their reallocation next time)
+    let mut pieces = std::mem::take(&mut out.pieces);
+    spline.piecewise(points, &mut ws.basis, &mut pieces);
+    let pp = &pieces;
     let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
     out.curve_length = arc_length(pp, 0.0, 1.0);
     match *law {
@@ -299,10 +314,14 @@ pub fn flat_jets<T: Real, const K: usize>(
             }
         }
         TimingLaw::ConstantSpeed { speed } => {
-            let values: Vec<SVector<f64, K>> = points.iter().map(|p| p.map(|x| x.value())).collect();
-            let mut pp_values = Piecewise::new();
+            let mut values = std::mem::take(&mut out.value_points);
+            values.clear();
+            values.extend(points.iter().map(|p| p.map(|x| x.value())));
+            let mut pp_values = std::mem::take(&mut out.value_pieces);
             spline.piecewise(&values, &mut ws.basis, &mut pp_values);
             solve_arc_length_parameters(&pp_values, speed, horizon, &mut ws.s)?;
+            out.value_points = values;
+            out.value_pieces = pp_values;
             let mut length = T::zero();
             let mut previous = 0.0;
             let mut gs = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
@@ -338,6 +357,7 @@ pub fn flat_jets<T: Real, const K: usize>(
             }
         }
     }
+    out.pieces = pieces;
     Ok(())
 }
 

@@ -10,7 +10,7 @@ use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
 use crate::problem::Problem;
-use crate::real::{Grad, derivative_of, unit};
+use crate::real::{Grad, unit};
 use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::SVector;
 use std::any::Any;
@@ -45,7 +45,6 @@ struct PassBuffer<const W: usize, const N: usize, const K: usize, const NE: usiz
     x: Vec<Grad<W>>,
     points: Vec<SVector<Grad<W>, K>>,
     trajectory: Trajectory<Grad<W>, N, K, NE>,
-    constraints: Vec<Grad<W>>,
 }
 
 impl<const N: usize, const K: usize, const NE: usize> PassBuffers<N, K, NE> {
@@ -170,13 +169,14 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         let (s, d) = self.problem.objective_gradient(self.method, &buf.trajectory, &mut self.adjoint)?;
         let seeded = W.min(n - offset);
         gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
-        self.problem.constraints(&buf.trajectory, &mut buf.constraints);
-        self.constraints.clear();
-        for (i, c) in buf.constraints.iter().enumerate() {
-            self.constraints.push(c.re);
-            let dc = derivative_of(c);
-            jacobian[i * n + offset..i * n + offset + seeded].copy_from_slice(&dc.as_slice()[..seeded]);
-        }
+        // values and Jacobian rows written in place (a buffer of W-wide duals costs a copy each)
+        let values = &mut self.constraints;
+        values.clear();
+        self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
+            let row = values.len() * n + offset;
+            jacobian[row..row + seeded].copy_from_slice(&c.eps.0.as_slice()[..seeded]);
+            values.push(c.re);
+        });
         check_finite(&self.constraints)?;
         Ok(s)
     }
