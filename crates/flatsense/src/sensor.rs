@@ -1,9 +1,8 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
 use crate::Real;
-use crate::real::jacobian_by_columns;
+use crate::real::{Grad, jacobian_by_columns, unit};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use num_dual::Dual64;
 use thiserror::Error;
 
 /// Errors of the sensor layer.
@@ -142,19 +141,18 @@ impl RangeSensor {
     }
 
     /// The gradient over the position of `<M, H_p^T W H_p>(p) = sum_ab M_ab (H_p^T W H_p)_ab`, by
-    /// two directional passes of scalar dual numbers; `None` closer than [`MARKER_CLEARANCE`] to a
-    /// marker. (Reverse-mode gradients of the Gramians contract their sensitivity with it.)
+    /// one pass of two-wide dual numbers; `None` closer than [`MARKER_CLEARANCE`] to a marker.
+    /// (Reverse-mode gradients of the Gramians contract their sensitivity with it.)
     pub fn position_information_gradient(
         &self,
         p: &SVector<f64, 2>,
         m: &SMatrix<f64, 2, 2>,
     ) -> Option<SVector<f64, 2>> {
+        let pd = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(p[d], d));
+        let w = self.position_information(&pd)?;
         let mut out = SVector::<f64, 2>::zeros();
-        for d in 0..2 {
-            let mut pd = p.map(Dual64::from_re);
-            pd[d].eps = 1.0;
-            let w = self.position_information(&pd)?;
-            out[d] = (0..2).flat_map(|a| (0..2).map(move |b| (a, b))).map(|(a, b)| m[(a, b)] * w[(a, b)].eps).sum();
+        for (d, o) in out.iter_mut().enumerate() {
+            *o = (0..2).flat_map(|a| (0..2).map(move |b| (a, b))).map(|(a, b)| m[(a, b)] * w[(a, b)].eps.0[d]).sum();
         }
         Some(out)
     }
