@@ -289,7 +289,9 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
     fn evaluate_piece(&self, k: usize, s: f64, out: &mut [SVector<T, K>]) {
         let p1 = self.degree + 1;
         let c = &self.coeffs[k * p1..(k + 1) * p1];
-        let x = T::cst(s - self.breaks[k]);
+        // `x` and the factorials are plain numbers: dual-times-f64 products skip the product
+        // rule's zero term
+        let x = s - self.breaks[k];
         for (j, o) in out.iter_mut().enumerate() {
             if j > self.degree {
                 *o = SVector::zeros();
@@ -302,7 +304,9 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
                 for t in (m - j + 1)..=m {
                     f *= t as f64;
                 }
-                acc = acc * x + c[m] * T::cst(f);
+                for d in 0..K {
+                    acc[d] = acc[d] * x + c[m][d] * f;
+                }
             }
             *o = acc;
         }

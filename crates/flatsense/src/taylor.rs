@@ -50,9 +50,9 @@ impl<T: Real> Series<T> {
             let mut acc = T::zero();
             for j in 1..=k {
                 let w = p * j as f64 - (k - j) as f64;
-                acc += self.c[j] * out.c[k - j] * T::cst(w);
+                acc += self.c[j] * out.c[k - j] * w;
             }
-            out.c[k] = acc * inv0 * T::cst(1.0 / k as f64);
+            out.c[k] = acc * inv0 * (1.0 / k as f64);
         }
         out
     }
@@ -63,7 +63,7 @@ impl<T: Real> Series<T> {
         for j in 2..=k {
             f *= j as f64;
         }
-        self.c[k] * T::cst(f)
+        self.c[k] * f
     }
 }
 
@@ -77,7 +77,7 @@ pub fn compose<T: Real>(g: &[T], sigma: &Series<T>, order: usize) -> Series<T> {
     for (j, gj) in g.iter().enumerate().skip(1).take(order) {
         power = power.mul(sigma, order);
         fact *= j as f64;
-        let w = *gj * T::cst(1.0 / fact);
+        let w = *gj * (1.0 / fact);
         for k in 0..=order {
             out.c[k] += power.c[k] * w;
         }

@@ -480,7 +480,7 @@ fn constant_speed_jet<T: Real, const K: usize>(
             }
         }
         let inv = w.powf(-0.5, k);
-        sigma.c[k + 1] = inv.c[k] * T::cst(speed / (k + 1) as f64);
+        sigma.c[k + 1] = inv.c[k] * (speed / (k + 1) as f64);
     }
     for d in 0..K {
         for (m, c) in comp.iter_mut().enumerate().take(order + 1) {

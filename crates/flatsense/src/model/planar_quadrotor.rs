@@ -31,28 +31,29 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
 
     fn dynamics<T: Real>(&self, q: &SVector<T, 6>, u: &SVector<T, 2>) -> SVector<T, 6> {
         let (s, c) = q[4].sin_cos();
-        let a = u[0] * T::cst(1.0 / self.mass);
-        SVector::from([q[2], q[3], -a * s, a * c - T::cst(self.gravity), q[5], u[1] * T::cst(1.0 / self.inertia)])
+        // products with plain numbers (`x * 2.0`, not `x * T::cst(2.0)`) skip the product rule's
+        // zero term in dual arithmetic
+        let a = u[0] * (1.0 / self.mass);
+        SVector::from([q[2], q[3], -a * s, a * c - self.gravity, q[5], u[1] * (1.0 / self.inertia)])
     }
 
     /// `theta = atan2(-x'', y'' + g)`, `f = m sqrt(x''^2 + (y''+g)^2)`, `omega = theta'`,
     /// `f' = m (x'' x''' + (y''+g) y''') / sqrt(...)`.
     fn eta_to_extended<T: Real>(&self, eta: &SVector<T, 8>) -> SVector<T, 8> {
-        let (ax, ay) = (eta[4], eta[5] + T::cst(self.gravity));
+        let (ax, ay) = (eta[4], eta[5] + self.gravity);
         let (jx, jy) = (eta[6], eta[7]);
         let n2 = ax * ax + ay * ay;
         let n = n2.sqrt();
         let theta = (-ax).atan2(ay);
         let omega = (ax * jy - ay * jx) / n2;
-        let m = T::cst(self.mass);
-        let f = m * n;
-        let fd = m * (ax * jx + ay * jy) / n;
+        let f = n * self.mass;
+        let fd = (ax * jx + ay * jy) * self.mass / n;
         SVector::from([eta[0], eta[1], eta[2], eta[3], theta, omega, f, fd])
     }
 
     fn extended_to_eta<T: Real>(&self, qe: &SVector<T, 8>) -> SVector<T, 8> {
         let (s, c) = qe[4].sin_cos();
-        let inv_m = T::cst(1.0 / self.mass);
+        let inv_m = 1.0 / self.mass;
         let (omega, f, fd) = (qe[5], qe[6], qe[7]);
         SVector::from([
             qe[0],
@@ -60,7 +61,7 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
             qe[2],
             qe[3],
             -f * inv_m * s,
-            f * inv_m * c - T::cst(self.gravity),
+            f * inv_m * c - self.gravity,
             (-fd * s - f * omega * c) * inv_m,
             (fd * c - f * omega * s) * inv_m,
         ])
@@ -71,14 +72,13 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
     /// `Gamma = (-2 f' omega cos + f omega^2 sin, -2 f' omega sin - f omega^2 cos) / m`.
     fn decoupling<T: Real>(&self, qe: &SVector<T, 8>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
         let (s, c) = qe[4].sin_cos();
-        let inv_m = T::cst(1.0 / self.mass);
-        let inv_mj = T::cst(1.0 / (self.mass * self.inertia));
+        let inv_m = 1.0 / self.mass;
+        let inv_mj = 1.0 / (self.mass * self.inertia);
         let (omega, f, fd) = (qe[5], qe[6], qe[7]);
         let e = SMatrix::<T, 2, 2>::new(-s * inv_m, -f * c * inv_mj, c * inv_m, -f * s * inv_mj);
-        let two = T::cst(2.0);
         let gamma = SVector::from([
-            (-two * fd * omega * c + f * omega * omega * s) * inv_m,
-            (-two * fd * omega * s - f * omega * omega * c) * inv_m,
+            (fd * -2.0 * omega * c + f * omega * omega * s) * inv_m,
+            (fd * -2.0 * omega * s - f * omega * omega * c) * inv_m,
         ]);
         (e, gamma)
     }
