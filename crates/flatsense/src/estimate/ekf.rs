@@ -150,15 +150,33 @@ where
     e
 }
 
-/// The range gradients (rows of `H_p`, p x 2) and the innovation `z - h(p)` at the estimated
-/// position `p`, shared by both filters' updates.
+/// Work memory of a range update (the range gradients and the innovations), reused from update
+/// to update so that an update allocates nothing; not part of a filter's state (any two compare
+/// equal).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RangeScratch {
+    /// gradients `h_p` of the ranges over the planar position (rows of `H_p`)
+    pub(crate) rows: Vec<SVector<f64, 2>>,
+    /// innovations `z - h(p)`, m
+    pub(crate) innovation: Vec<f64>,
+}
+
+impl PartialEq for RangeScratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// The range gradients and innovations `z - h(p)` at the estimated position `p`, written to
+/// `scratch`; errors on a wrong number of ranges or a position on a marker.
 pub(crate) fn range_innovation(
     sensor: &RangeSensor,
     z: &DVector<f64>,
     p: &SVector<f64, 2>,
     filter: EstimatorKind,
     step: usize,
-) -> Result<(Vec<SVector<f64, 2>>, Vec<f64>), EstimateError> {
+    scratch: &mut RangeScratch,
+) -> Result<(), EstimateError> {
     if z.len() != sensor.len() {
         return Err(EstimateError::Dimension {
             what: "ranges per measurement",
@@ -170,9 +188,11 @@ pub(crate) fn range_innovation(
     if clearance.is_nan() || clearance < MARKER_CLEARANCE {
         return Err(EstimateError::ThroughMarker { filter, step });
     }
-    let rows = (0..sensor.len()).map(|i| sensor.range_gradient(i, p)).collect();
-    let innovation = (0..sensor.len()).map(|i| z[i] - sensor.range(i, p)).collect();
-    Ok((rows, innovation))
+    scratch.rows.clear();
+    scratch.rows.extend((0..sensor.len()).map(|i| sensor.range_gradient(i, p)));
+    scratch.innovation.clear();
+    scratch.innovation.extend((0..sensor.len()).map(|i| z[i] - sensor.range(i, p)));
+    Ok(())
 }
 
 /// Kalman update of `(x, P)` with the range Jacobian `H = H_p M`: the range gradients `h_p` (rows
@@ -226,12 +246,13 @@ pub struct Ekf<const N: usize> {
     q_hat: SVector<f64, N>,
     covariance: SMatrix<f64, N, N>,
     step: usize,
+    scratch: RangeScratch,
 }
 
 impl<const N: usize> Ekf<N> {
     /// A filter at `t0` with estimate `q_hat0` and covariance `P0` (squared state units).
     pub fn new(q_hat0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Self {
-        Self { q_hat: q_hat0, covariance: p0, step: 0 }
+        Self { q_hat: q_hat0, covariance: p0, step: 0, scratch: RangeScratch::default() }
     }
 
     /// Prediction over one step of `dt` seconds with the physical inputs `u0`, `u_mid`, `u1` at
@@ -262,10 +283,11 @@ impl<const N: usize> Ekf<N> {
     pub fn update(&mut self, sensor: &RangeSensor, z: &DVector<f64>) -> Result<(), EstimateError> {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
         let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
-        let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
+        range_innovation(sensor, z, &p, filter, step, &mut self.scratch)?;
+        let RangeScratch { rows, innovation } = &self.scratch;
         // H = [H_p 0]
         let position = SMatrix::<f64, 2, N>::from_fn(|i, j| if i == j { 1.0 } else { 0.0 });
-        joseph_update(&mut self.q_hat, &mut self.covariance, &hp, &position, &innovation, sensor.whitening())
+        joseph_update(&mut self.q_hat, &mut self.covariance, rows, &position, innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()
     }

@@ -13,7 +13,7 @@
 //!   letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T` (leading `n x n` block), exact only for a
 //!   linear `F_eta`.
 
-use super::ekf::{EstimateError, Estimator, EstimatorKind, joseph_update, range_innovation};
+use super::ekf::{EstimateError, Estimator, EstimatorKind, RangeScratch, joseph_update, range_innovation};
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
 use crate::sensor::RangeSensor;
@@ -31,6 +31,7 @@ pub struct FlatEkf<const N: usize, const K: usize, const NE: usize> {
     qe_hat: SVector<f64, NE>,
     j_eta: SMatrix<f64, NE, NE>,
     step: usize,
+    scratch: RangeScratch,
 }
 
 impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
@@ -51,6 +52,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
             qe_hat: SVector::zeros(),
             j_eta: SMatrix::zeros(),
             step: 0,
+            scratch: RangeScratch::default(),
         };
         filter.refresh(model)?;
         Ok(filter)
@@ -113,10 +115,11 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
     {
         let (filter, step) = (EstimatorKind::FlatEkf, self.step);
         let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
-        let (hp, innovation) = range_innovation(sensor, z, &p, filter, step)?;
+        range_innovation(sensor, z, &p, filter, step, &mut self.scratch)?;
+        let RangeScratch { rows, innovation } = &self.scratch;
         // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
         let position = self.j_eta.fixed_rows::<2>(0).into_owned();
-        joseph_update(&mut self.eta_hat, &mut self.p_eta, &hp, &position, &innovation, sensor.whitening())
+        joseph_update(&mut self.eta_hat, &mut self.p_eta, rows, &position, innovation, sensor.whitening())
             .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)
     }
