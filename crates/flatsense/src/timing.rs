@@ -117,9 +117,12 @@ pub struct Jets<T, const K: usize> {
     pub s: Vec<T>,
     /// total curve length `integral_0^1 ||gamma'||` (m; computed for every law)
     pub curve_length: T,
-    /// samples that fall on a spline knot, where `xi^(alpha)` jumps, with the left-limit jet
-    /// there (same layout as one jet of `values`)
-    pub left: Vec<(usize, Vec<SVector<T, K>>)>,
+    /// the samples that fall on a spline knot, where `xi^(alpha)` jumps (their left-limit jets
+    /// are in `left_values`; see [`Self::left_jets`])
+    pub left: Vec<usize>,
+    /// the left-limit jets of the samples in `left`, one after the other (each laid out as one
+    /// jet of `values`)
+    pub left_values: Vec<SVector<T, K>>,
     /// work memory kept between calls: the piecewise form of the curve, and of its `f64` values
     pieces: Piecewise<T, K>,
     value_pieces: Piecewise<f64, K>,
@@ -135,6 +138,7 @@ impl<T: Real, const K: usize> Jets<T, K> {
             s: Vec::new(),
             curve_length: T::zero(),
             left: Vec::new(),
+            left_values: Vec::new(),
             pieces: Piecewise::new(),
             value_pieces: Piecewise::new(),
             value_points: Vec::new(),
@@ -148,10 +152,16 @@ impl<T: Real, const K: usize> Jets<T, K> {
 
     /// The left-limit jet at half-step sample `j` (equal to [`Self::at`] off the knots).
     pub fn left_at(&self, j: usize) -> &[SVector<T, K>] {
-        match self.left.iter().find(|(i, _)| *i == j) {
+        match self.left_jets().find(|(i, _)| *i == j) {
             Some((_, jet)) => jet,
             None => self.at(j),
         }
+    }
+
+    /// The samples on a knot with their left-limit jets.
+    pub fn left_jets(&self) -> impl Iterator<Item = (usize, &[SVector<T, K>])> {
+        let w = self.order + 1;
+        self.left.iter().enumerate().map(move |(k, &j)| (j, &self.left_values[k * w..(k + 1) * w]))
     }
 }
 
@@ -281,6 +291,7 @@ pub fn flat_jets<T: Real, const K: usize>(
     }
     out.s.clear();
     out.left.clear();
+    out.left_values.clear();
     // the buffers are taken out of `out` while its other fields are written (an early return
     // only costs their reallocation next time)
     let mut pieces = std::mem::take(&mut out.pieces);
@@ -308,7 +319,8 @@ pub fn flat_jets<T: Real, const K: usize>(
                 if pp.break_near(s, 0.0).is_some() {
                     pp.evaluate_left(s, &mut g[..width]);
                     scale(&mut g[..width]);
-                    out.left.push((j, g[..width].to_vec()));
+                    out.left.push(j);
+                    out.left_values.extend_from_slice(&g[..width]);
                 }
                 out.s.push(T::cst(s));
             }
@@ -349,9 +361,10 @@ pub fn flat_jets<T: Real, const K: usize>(
                     for m in 0..width {
                         gs[m] = g[m] + g[m + 1] * delta;
                     }
-                    let mut left = vec![SVector::zeros(); width];
-                    constant_speed_jet(&gs[..width], speed, order, &mut left);
-                    out.left.push((j, left));
+                    let start = out.left_values.len();
+                    out.left_values.resize(start + width, SVector::zeros());
+                    constant_speed_jet(&gs[..width], speed, order, &mut out.left_values[start..]);
+                    out.left.push(j);
                 }
                 out.s.push(s_scalar);
             }

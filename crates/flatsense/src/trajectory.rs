@@ -170,15 +170,15 @@ impl Sampler {
             out.margin.push(margin);
         }
         out.left_limits.clear();
-        for (j, jet) in &out.jets.left {
-            let qe = out.extended_state[*j];
-            let time = self.horizon.time(*j);
+        for (j, jet) in out.jets.left_jets() {
+            let qe = out.extended_state[j];
+            let time = self.horizon.time(j);
             let ue = model.extended_input(&qe, &jet[r]).ok_or(TrajectoryError::Singular {
-                sample: *j,
+                sample: j,
                 time,
-                value: out.margin[*j].value(),
+                value: out.margin[j].value(),
             })?;
-            out.left_limits.push((*j, model.physical_input(&qe, &ue), ue));
+            out.left_limits.push((j, model.physical_input(&qe, &ue), ue));
         }
         Ok(())
     }
