@@ -229,13 +229,9 @@ mod tests {
         (Lean::from_parts(value, e), Reference::new(value, Derivative::some(e)))
     }
 
-    /// Every rule the model maps use gives num-dual's `DualVec` result to the last bit.
-    #[test]
-    fn matches_num_dual_vector_duals_bit_for_bit() {
-        let (a, ra) = pair(0.7, [1.0, -0.5, 0.25]);
-        let (b, rb) = pair(-1.3, [0.2, 2.0, -1.0]);
-        let (c, rc) = pair(2.1, [0.0, 0.3, 0.9]);
-        let lean = [
+    /// The expressions compared: the operations and functions the model maps use.
+    fn expressions<X: DualNum<Primitive = f64> + Copy>(a: X, b: X, c: X) -> [X; 13] {
+        [
             a * b,
             a / b,
             a + b * 2.0 - c / 3.0,
@@ -249,22 +245,17 @@ mod tests {
             a.abs() + b.abs(),
             a.asin() + a.acos() + b.atan(),
             b.sinh() + b.cosh() + b.tanh(),
-        ];
-        let reference = [
-            ra * rb,
-            ra / rb,
-            ra + rb * 2.0 - rc / 3.0,
-            -ra,
-            (ra * ra + rb * rb).sqrt(),
-            rb.atan2(ra),
-            ra.sin() * rc.cos(),
-            ra.tan(),
-            rc.ln() + rc.exp(),
-            rc.powi(3) + rc.powf(1.5) + rc.recip(),
-            ra.abs() + rb.abs(),
-            ra.asin() + ra.acos() + rb.atan(),
-            rb.sinh() + rb.cosh() + rb.tanh(),
-        ];
+        ]
+    }
+
+    /// Every rule the model maps use gives num-dual's `DualVec` result to the last bit.
+    #[test]
+    fn matches_num_dual_vector_duals_bit_for_bit() {
+        let (a, ra) = pair(0.7, [1.0, -0.5, 0.25]);
+        let (b, rb) = pair(-1.3, [0.2, 2.0, -1.0]);
+        let (c, rc) = pair(2.1, [0.0, 0.3, 0.9]);
+        let lean = expressions(a, b, c);
+        let reference = expressions(ra, rb, rc);
         for (k, (l, r)) in lean.iter().zip(&reference).enumerate() {
             assert_eq!(l.re.to_bits(), r.re.to_bits(), "value of case {k}");
             let e = r.eps.0.expect("derivatives");
