@@ -1,7 +1,7 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
 use crate::Real;
-use crate::real::{Grad, jacobian_by_columns, unit};
+use crate::real::{Grad, derivative_of, jacobian_by_columns, unit};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
@@ -149,10 +149,10 @@ impl RangeSensor {
         m: &SMatrix<f64, 2, 2>,
     ) -> Option<SVector<f64, 2>> {
         let pd = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(p[d], d));
-        let w = self.position_information(&pd)?;
+        let w = self.position_information(&pd)?.map(|x| derivative_of(&x));
         let mut out = SVector::<f64, 2>::zeros();
         for (d, o) in out.iter_mut().enumerate() {
-            *o = (0..2).flat_map(|a| (0..2).map(move |b| (a, b))).map(|(a, b)| m[(a, b)] * w[(a, b)].eps.0[d]).sum();
+            *o = (0..2).flat_map(|a| (0..2).map(move |b| (a, b))).map(|(a, b)| m[(a, b)] * w[(a, b)][d]).sum();
         }
         Some(out)
     }

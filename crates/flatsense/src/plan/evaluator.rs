@@ -10,7 +10,7 @@ use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
 use crate::problem::Problem;
-use crate::real::{Grad, unit};
+use crate::real::{Grad, derivative_of, unit};
 use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::SVector;
 use std::any::Any;
@@ -174,7 +174,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         values.clear();
         self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
             let row = values.len() * n + offset;
-            jacobian[row..row + seeded].copy_from_slice(&c.eps.0.as_slice()[..seeded]);
+            jacobian[row..row + seeded].copy_from_slice(&derivative_of(&c).as_slice()[..seeded]);
             values.push(c.re);
         });
         check_finite(&self.constraints)?;
