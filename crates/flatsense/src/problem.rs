@@ -25,7 +25,7 @@ pub const MAX_COORDINATE: f64 = 1e9;
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
 
 /// Which quantity a constraint bounds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ConstraintKind {
     /// `lower <= q_c` (component `c`)
     StateLower(usize),
@@ -335,6 +335,24 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             out.push((ConstraintKind::CurveLength, self.horizon.samples() - 1));
         }
         out
+    }
+
+    /// The entries of [`Problem::constraints`] grouped by kind into blocks of `samples`
+    /// consecutive half-step samples (the last block of a kind may be shorter; the curve length
+    /// is a block of its own), in the order of their first entries: what
+    /// `solver.constraint_rows = "blocks"` hands the solver the maximum of.
+    pub fn constraint_blocks(&self, samples: usize) -> Vec<Vec<usize>> {
+        let samples = samples.max(1);
+        let mut blocks: Vec<Vec<usize>> = Vec::new();
+        let mut index = std::collections::HashMap::new();
+        for (i, (kind, sample)) in self.constraint_kinds().into_iter().enumerate() {
+            let block = *index.entry((kind, sample / samples)).or_insert_with(|| {
+                blocks.push(Vec::new());
+                blocks.len() - 1
+            });
+            blocks[block].push(i);
+        }
+        blocks
     }
 
     /// A typical magnitude of each constraint of [`Problem::constraints`], in its units: the

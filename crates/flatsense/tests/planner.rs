@@ -15,7 +15,7 @@ use flatsense::Error;
 use flatsense::gramian::Method;
 use flatsense::model::FlatSystem;
 use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, PlanOutcome, Status, plan};
-use flatsense::problem::{AnyProblem, FEASIBILITY_TOLERANCE, Problem, wrap_angle};
+use flatsense::problem::{AnyProblem, ConstraintKind, FEASIBILITY_TOLERANCE, Problem, wrap_angle};
 use flatsense::scenario::Scenario;
 
 /// The tolerance of issue 3 on the constraints at an optimum (constraint units).
@@ -145,6 +145,61 @@ fn quadrotor_optima_are_feasible_start_at_q0_and_improve_on_the_start() {
     }
     for method in [Method::AsFlBrunovsky, Method::AsFlCorrected] {
         plan_from_random_start("quadrotor", &problem, method, 7, 0);
+    }
+}
+
+/// `solver.constraint_rows = "blocks"` groups the constraints by kind into runs of consecutive
+/// samples: a partition, one kind per block, at most `block_samples` samples, all of a kind's
+/// samples covered.
+fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    case: &str,
+    problem: &Problem<M, N, K, NE>,
+) {
+    let kinds = problem.constraint_kinds();
+    let samples = problem.horizon.samples();
+    let per_sample = kinds.iter().filter(|(_, s)| *s == 0).count();
+    for size in [1, 2, 5, 7, samples, samples + 3] {
+        let label = format!("{case}, block size {size}");
+        let blocks = problem.constraint_blocks(size);
+        let mut seen = vec![0; kinds.len()];
+        for block in &blocks {
+            assert!(!block.is_empty() && block.len() <= size, "{label}: a block of {}", block.len());
+            let (kind, first) = kinds[block[0]];
+            assert!(first % size == 0 || kind == ConstraintKind::CurveLength, "{label}: starts at sample {first}");
+            for (k, &i) in block.iter().enumerate() {
+                seen[i] += 1;
+                assert_eq!(kinds[i], (kind, first + k), "{label}: block {block:?}");
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1), "{label}: not a partition");
+        let expected = per_sample * samples.div_ceil(size) + (kinds.len() - per_sample * samples);
+        assert_eq!(blocks.len(), expected, "{label}");
+    }
+}
+
+/// `solver.constraint_rows = "blocks"` groups the constraints by kind into runs of consecutive
+/// samples: a partition, one kind per block, at most `block_samples` samples each.
+#[test]
+fn constraint_blocks_partition_the_constraints_by_kind_and_consecutive_samples() {
+    check_blocks("unicycle", &unicycle_problem());
+    check_blocks("quadrotor", &quadrotor_problem());
+}
+
+/// Every way of handing the rows to the solver (`solver.constraint_rows`) gives a feasible plan
+/// that improves on its start, checked against every constraint (the shipped quadrotor uses
+/// `blocks`, the unicycle `screened`).
+#[test]
+fn every_constraint_row_handling_gives_feasible_improving_plans() {
+    use flatsense::scenario::ConstraintRows;
+    for rows in [ConstraintRows::Screened, ConstraintRows::All, ConstraintRows::Blocks] {
+        let mut problem = quadrotor_problem();
+        problem.solver.constraint_rows = rows;
+        let (outcome, _) = plan_from_random_start(&format!("quadrotor {rows:?}"), &problem, Method::AsFl, 3, 1);
+        assert_eq!(outcome.status, Status::Converged, "quadrotor {rows:?}");
+        let mut problem = unicycle_problem();
+        problem.solver.constraint_rows = rows;
+        problem.solver.block_samples = 3;
+        plan_from_random_start(&format!("unicycle {rows:?}"), &problem, Method::As, 3, 1);
     }
 }
 

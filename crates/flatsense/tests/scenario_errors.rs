@@ -1,7 +1,9 @@
 //! Scenario files: the shipped ones are valid and round-trip; breaking one field at a time gives an
 //! error that names the field and the offending value; no text makes the parser panic.
 
-use flatsense::scenario::{Algorithm, Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError, TimingConfig};
+use flatsense::scenario::{
+    Algorithm, ConstraintRows, Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError, TimingConfig,
+};
 use proptest::prelude::*;
 use toml::{Table, Value};
 
@@ -111,6 +113,8 @@ fn omitted_tables_take_their_defaults_and_are_written_out_resolved() {
     let minimal = Scenario::from_toml_str(&text).expect("the defaulted tables are optional");
     assert_eq!(minimal.solver.algorithm, Algorithm::Slsqp);
     assert_eq!(minimal.solver.max_iterations, 300);
+    assert_eq!(minimal.solver.constraint_rows, ConstraintRows::Screened);
+    assert_eq!(minimal.solver.block_samples, 5);
     assert_eq!(minimal.information.mu, 10.0);
     assert_eq!((minimal.random.step, minimal.random.max_attempts), (3.0, 20_000));
     assert_eq!(minimal.experiment.paths, None);
@@ -384,6 +388,8 @@ fn every_other_invalid_value_names_its_field_and_value() {
         on_unicycle("solver.max_seconds", 0.0, "solver.max_seconds = 0 must be positive"),
         on_unicycle("solver.max_iterations", 0, "solver.max_iterations = 0 must be at least 1"),
         on_unicycle("solver.algorithm", "newton", "unknown variant `newton`"),
+        on_unicycle("solver.constraint_rows", "some", "unknown variant `some`"),
+        on_unicycle("solver.block_samples", 0, "solver.block_samples = 0 must be at least 1"),
         on_unicycle("random.step", 0.0, "random.step = 0 must be positive"),
         on_unicycle("random.max_attempts", 0, "random.max_attempts = 0 must be at least 1"),
         on_unicycle("experiment.runs", 0, "experiment.runs = 0 must be at least 1"),

@@ -1,5 +1,6 @@
 //! The planner: letter Problem 1 solved with exact gradients (DESIGN.md section 6).
 
+pub mod blocks;
 pub mod decision;
 pub mod evaluator;
 mod planner;

@@ -1,5 +1,6 @@
 //! Problem 1 as an [`Nlp`] and the `plan` entry point.
 
+use super::blocks::BlockMaxima;
 use super::decision::Decision;
 use super::evaluator::Evaluator;
 use super::random::{path_rng, random_feasible};
@@ -12,6 +13,7 @@ use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::problem::AnyProblem;
 use crate::problem::Problem;
+use crate::scenario::ConstraintRows;
 use crate::trajectory::Trajectory;
 use crate::with_problem;
 
@@ -46,6 +48,8 @@ pub struct PlanOutcome {
 
 struct ProblemNlp<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
     evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
+    /// offer the constraint scales, so that the solver screens the rows
+    screened: bool,
 }
 
 impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Nlp for ProblemNlp<'_, '_, M, N, K, NE> {
@@ -74,7 +78,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> N
         Ok(s.mu_norm)
     }
     fn constraint_scales(&self) -> Option<Vec<f64>> {
-        Some(self.evaluator.problem().constraint_scales())
+        self.screened.then(|| self.evaluator.problem().constraint_scales())
     }
 }
 
@@ -82,7 +86,8 @@ fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {
     points.iter().map(|p| p.iter().copied().collect()).collect()
 }
 
-/// Maximises `||G_c||_mu` of `method` over the decision vector from `x0` with `solver`.
+/// Maximises `||G_c||_mu` of `method` over the decision vector from `x0` with `solver`, handing
+/// it the constraint rows as `problem.solver.constraint_rows` says.
 pub fn plan<M, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE>,
     method: Method,
@@ -94,7 +99,15 @@ where
 {
     let mut evaluator = Evaluator::new(problem, method);
     let initial_guess = rows(&evaluator.control_points(x0));
-    let outcome: SolveOutcome = solver.solve(&mut ProblemNlp { evaluator: &mut evaluator }, x0);
+    let handling = problem.solver.constraint_rows;
+    let mut nlp = ProblemNlp { evaluator: &mut evaluator, screened: handling == ConstraintRows::Screened };
+    let outcome: SolveOutcome = match handling {
+        ConstraintRows::Screened | ConstraintRows::All => solver.solve(&mut nlp, x0),
+        ConstraintRows::Blocks => {
+            let blocks = problem.constraint_blocks(problem.solver.block_samples);
+            solver.solve(&mut BlockMaxima::new(&mut nlp, blocks), x0)
+        }
+    };
     let control_points = rows(&evaluator.control_points(&outcome.x));
     // spectra at the plan (the exact Gramian too)
     let (lambda_min, lambda_min_as) = match evaluator.evaluate(&outcome.x) {

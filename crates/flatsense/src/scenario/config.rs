@@ -335,6 +335,11 @@ pub struct SolverConfig {
     pub max_seconds: f64,
     /// Tolerance on each constraint (unit of the constrained quantity), default 1e-8.
     pub constraint_tolerance: f64,
+    /// How the constraint rows (one per constraint and sample) reach the solver, default
+    /// `screened`.
+    pub constraint_rows: ConstraintRows,
+    /// Consecutive samples per block of `constraint_rows = "blocks"` (count), default 5.
+    pub block_samples: usize,
 }
 
 impl Default for SolverConfig {
@@ -346,8 +351,25 @@ impl Default for SolverConfig {
             max_iterations: 300,
             max_seconds: 10.0,
             constraint_tolerance: 1e-8,
+            constraint_rows: ConstraintRows::default(),
+            block_samples: 5,
         }
     }
+}
+
+/// How Problem 1's constraint rows (one per constraint and half-step sample, ~1800) reach the
+/// solver (README, "Constraint rows").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintRows {
+    /// Only the rows near activity, grown in rounds until the left-out ones hold (default).
+    #[default]
+    Screened,
+    /// Every row.
+    All,
+    /// One row per constraint and block of `block_samples` consecutive samples: the block's
+    /// largest value (the same feasible set, piecewise smooth).
+    Blocks,
 }
 
 /// NLopt's gradient-based constrained algorithms (DESIGN.md sec. 10).

@@ -22,9 +22,9 @@ mod config;
 mod validate;
 
 pub use config::{
-    Algorithm, BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig, ExperimentConfig,
-    HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario, SensorConfig, SolverConfig,
-    SplineConfig, TimingConfig,
+    Algorithm, BoundsConfig, ConstraintRows, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig,
+    ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario,
+    SensorConfig, SolverConfig, SplineConfig, TimingConfig,
 };
 pub use validate::MARKER_TOLERANCE;
 

@@ -297,6 +297,7 @@ impl Scenario {
         positive("solver.constraint_tolerance", solver.constraint_tolerance)?;
         positive("solver.max_seconds", solver.max_seconds)?;
         at_least_one("solver.max_iterations", solver.max_iterations)?;
+        at_least_one("solver.block_samples", solver.block_samples)?;
         positive("random.step", self.random.step)?;
         at_least_one("random.max_attempts", self.random.max_attempts)
     }
