@@ -174,7 +174,11 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         values.clear();
         self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
             let row = values.len() * n + offset;
-            jacobian[row..row + seeded].copy_from_slice(&derivative_of(&c).as_slice()[..seeded]);
+            // an element loop: `copy_from_slice` of a run-time length is a `memmove` call, which
+            // cost ~7 % of a unicycle gradient evaluation at ~1800 rows
+            for (o, v) in jacobian[row..row + seeded].iter_mut().zip(derivative_of(&c).iter()) {
+                *o = *v;
+            }
             values.push(c.re);
         });
         check_finite(&self.constraints)?;
