@@ -1,8 +1,8 @@
 //! The scalar abstraction shared by `f64` and num-dual's dual numbers.
 
-use crate::tangent::Tangent;
+use crate::tangent::{Derivatives, Tangent};
 use nalgebra::{Const, SMatrix, SVector};
-use num_dual::{Dual, DualNum};
+use num_dual::DualNum;
 
 /// A real scalar: `f64` or a (possibly nested) forward-mode dual number of num-dual.
 ///
@@ -47,25 +47,22 @@ pub fn unit<const W: usize>(value: f64, index: usize) -> Grad<W> {
 }
 
 /// The Jacobian `df/dx` (`M x N`) of `f` at `x` by forward-mode automatic differentiation: one
-/// pass of scalar dual numbers [`num_dual::Dual`] per column, over any [`Real`] `T` (so nesting
-/// it in a gradient pass gives second derivatives).
+/// pass of `N`-wide dual numbers ([`Tangent`]) over any [`Real`] `T` (so nesting it in a gradient
+/// pass gives second derivatives).
 ///
-/// For the small, nested Jacobians of flatsense this is several times faster than one pass of
-/// num-dual's vector duals (`num_dual::jacobian`), whose optional derivative storage is checked
-/// and copied at every operation; the result is the same to rounding.
-pub fn jacobian_by_columns<T: Real, const M: usize, const N: usize>(
-    f: impl Fn(&SVector<Dual<T>, N>) -> SVector<Dual<T>, M>,
+/// One pass shares the values (and every `sin`, `cos`, `atan2` of them) among the columns: with
+/// num-dual's vector duals, whose optional derivative storage is checked and copied at every
+/// operation, one pass per column of scalar duals was the faster choice (sessions 2-4); with
+/// `Tangent` it is not. Each entry is computed by the same formulas as a scalar-dual column pass.
+pub fn jacobian<T: Real, const M: usize, const N: usize>(
+    f: impl Fn(&SVector<Tangent<T, Const<N>>, N>) -> SVector<Tangent<T, Const<N>>, M>,
     x: &SVector<T, N>,
 ) -> SMatrix<T, M, N> {
-    let mut out = SMatrix::<T, M, N>::zeros();
-    let mut xd = x.map(Dual::from_re);
-    for i in 0..N {
-        xd[i].eps = T::one();
-        let column = f(&xd);
-        for (k, value) in column.iter().enumerate() {
-            out[(k, i)] = value.eps;
-        }
-        xd[i].eps = T::zero();
-    }
-    out
+    let seeded = SVector::<Tangent<T, Const<N>>, N>::from_fn(|i, _| {
+        let mut eps = SVector::<T, N>::zeros();
+        eps[i] = T::one();
+        Tangent::new(x[i], Derivatives(eps))
+    });
+    let y = f(&seeded);
+    SMatrix::from_fn(|k, i| y[k].eps.0[i])
 }

@@ -1,7 +1,7 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
 use crate::Real;
-use crate::real::{Grad, derivative_of, jacobian_by_columns, unit};
+use crate::real::{Grad, derivative_of, jacobian, unit};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
@@ -113,7 +113,7 @@ impl RangeSensor {
 
     /// Gradient of range `i` with respect to the position, by automatic differentiation.
     pub fn range_gradient<T: Real>(&self, i: usize, p: &SVector<T, 2>) -> SVector<T, 2> {
-        jacobian_by_columns(|q| SVector::<_, 1>::new(self.range(i, q)), p).transpose()
+        jacobian(|q| SVector::<_, 1>::new(self.range(i, q)), p).transpose()
     }
 
     /// `H_p^T W H_p` (2 x 2, position block of `H^T W H`) at position `p`; `None` closer than

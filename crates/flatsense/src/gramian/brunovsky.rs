@@ -14,10 +14,11 @@ use crate::error::Error;
 use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
-use crate::real::{Grad, derivative_of, jacobian_by_columns};
+use crate::real::{Grad, derivative_of, jacobian};
+use crate::tangent::Tangent;
 use crate::trajectory::Trajectory;
 use nalgebra::{Const, SMatrix, SVector};
-use num_dual::{Dual, Dual64, DualVec, jacobian};
+use num_dual::{Dual, Dual64};
 
 /// `d (x, y) / d eta`: how the Brunovsky state moves the sensed position.
 fn position_jacobian<M, T, const N: usize, const K: usize, const NE: usize>(
@@ -28,7 +29,7 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    jacobian_by_columns(|e| model.position_of_eta(e), eta)
+    jacobian(|e| model.position_of_eta(e), eta)
 }
 
 /// `H_eta^T W H_eta` at half-step sample `j`.
@@ -249,8 +250,8 @@ where
         &jumps,
         |j, left| {
             let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(DualVec::<f64, Const<NE>>::from_re);
-            let a = jacobian(|qe| model.extended_dynamics(&qe, &ue), &traj.extended_state[j]).1;
+            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
+            let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
             let mut w = SMatrix::<f64, NE, NE>::zeros();
             let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
             match super::sensitivity::state_measurement_information(info, &q, j, traj.horizon.time(j)) {
@@ -284,16 +285,15 @@ where
     let g =
         integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), &jumps, |j, left| {
             let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(DualVec::<f64, Const<NE>>::from_re);
+            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
             let dv = jacobian(
                 |e| {
-                    let qe = model.eta_to_extended(&e);
+                    let qe = model.eta_to_extended(e);
                     let (em, gamma) = model.decoupling(&qe);
                     em * ue + gamma
                 },
                 &traj.eta[j],
-            )
-            .1;
+            );
             let mut a = SMatrix::<f64, NE, NE>::zeros();
             for i in 0..NE - K {
                 a[(i, i + K)] = 1.0;

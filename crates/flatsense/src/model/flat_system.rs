@@ -3,9 +3,9 @@
 
 use crate::Real;
 use crate::linalg;
-use crate::real::jacobian_by_columns;
+use crate::real::jacobian;
+use crate::tangent::Tangent;
 use nalgebra::{SMatrix, SVector};
-use num_dual::Dual;
 
 /// A differentially flat system `q' = f(q, u)` with `k` flat outputs of common relative degree
 /// `r` after dynamic extension (letter Sec. III-A, DESIGN.md section 3).
@@ -102,18 +102,18 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
 
     /// `A = df/dq` at `(q, u)`, by automatic differentiation.
     fn dynamics_jacobian<T: Real>(&self, q: &SVector<T, N>, u: &SVector<T, K>) -> SMatrix<T, N, N> {
-        let u = u.map(Dual::from_re);
-        jacobian_by_columns(|q| self.dynamics(q, &u), q)
+        let u = u.map(Tangent::from_re);
+        jacobian(|q| self.dynamics(q, &u), q)
     }
 
     /// `J_eta = d q_e / d eta` at `eta` (letter eq. 11), by automatic differentiation.
     fn eta_jacobian<T: Real>(&self, eta: &SVector<T, NE>) -> SMatrix<T, NE, NE> {
-        jacobian_by_columns(|e| self.eta_to_extended(e), eta)
+        jacobian(|e| self.eta_to_extended(e), eta)
     }
 
     /// `J_eta^-1 = d eta / d q_e` at `q_e`, by automatic differentiation of `F_eta`.
     fn eta_jacobian_inverse<T: Real>(&self, qe: &SVector<T, NE>) -> SMatrix<T, NE, NE> {
-        jacobian_by_columns(|q| self.extended_to_eta(q), qe)
+        jacobian(|q| self.extended_to_eta(q), qe)
     }
 
     /// The extended dynamics `q_e' = J_eta (A_b eta + B_b (E u_e + Gamma))`, derived from the maps.
@@ -134,8 +134,8 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
     /// `Z = d u_e / d eta` at fixed flat input `v` (letter eq. 16), by automatic differentiation.
     /// Rows of zeros on the singularity.
     fn input_sensitivity<T: Real>(&self, eta: &SVector<T, NE>, v: &SVector<T, K>) -> SMatrix<T, K, NE> {
-        let v = v.map(Dual::from_re);
-        jacobian_by_columns(
+        let v = v.map(Tangent::from_re);
+        jacobian(
             |e| {
                 let qe = self.eta_to_extended(e);
                 self.extended_input(&qe, &v).unwrap_or_else(SVector::zeros)
