@@ -54,24 +54,23 @@ impl Nlp for BlockMaxima<'_> {
         derivatives: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<f64, String> {
         let n = self.inner.dimension();
-        match derivatives {
-            None => {
-                let f = self.inner.evaluate(x, &mut self.values, None)?;
-                for (c, block) in constraints.iter_mut().zip(&self.blocks) {
-                    *c = self.values[self.largest(block)];
-                }
-                Ok(f)
-            }
+        let (f, mut jacobian) = match derivatives {
             Some((gradient, jacobian)) => {
-                let f = self.inner.evaluate(x, &mut self.values, Some((gradient, &mut self.jacobian)))?;
-                for ((c, row), block) in constraints.iter_mut().zip(jacobian.chunks_mut(n)).zip(&self.blocks) {
-                    let i = self.largest(block);
-                    *c = self.values[i];
-                    row.copy_from_slice(&self.jacobian[i * n..(i + 1) * n]);
+                (self.inner.evaluate(x, &mut self.values, Some((gradient, &mut self.jacobian)))?, Some(jacobian))
+            }
+            None => (self.inner.evaluate(x, &mut self.values, None)?, None),
+        };
+        for (b, (c, block)) in constraints.iter_mut().zip(&self.blocks).enumerate() {
+            let i = self.largest(block);
+            *c = self.values[i];
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                // an element loop, as in the evaluator (no `memmove` call per row)
+                for (o, v) in jacobian[b * n..(b + 1) * n].iter_mut().zip(&self.jacobian[i * n..(i + 1) * n]) {
+                    *o = *v;
                 }
-                Ok(f)
             }
         }
+        Ok(f)
     }
 }
 
