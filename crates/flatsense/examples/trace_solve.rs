@@ -1,4 +1,5 @@
-//! Prints every evaluation of one solve (objective, largest constraint value).
+//! Prints every evaluation of one solve (objective, largest constraint value), with the
+//! scenario's `constraint_rows = "blocks"` if set (other settings: every row).
 //!
 //! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6`
 
@@ -27,7 +28,7 @@ impl<M: flatsense::model::FlatSystem<N, K, NE>, const N: usize, const K: usize, 
             Some((g, j)) => {
                 let r = self.0.evaluate_with_gradient(x, g, j);
                 if let Ok(s) = &r {
-                    println!("  grad norm {:.3e} at f = {:.4}", g.iter().map(|v| v * v).sum::<f64>().sqrt(), s.mu_norm);
+                    println!("  grad norm {:.3e} at f = {:.4} x {:.3?} g {:.3?}", g.iter().map(|v| v * v).sum::<f64>().sqrt(), s.mu_norm, x, g);
                 }
                 r
             }
@@ -58,7 +59,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let x0 = p.initial_decision(InitialGuess::Random { seed, index: 0 })?;
         let mut ev = Evaluator::new(p, method);
         let solver = NloptSolver { settings: scenario.solver.clone() };
-        let o = solver.solve(&mut Logged(&mut ev), &x0);
+        let mut logged = Logged(&mut ev);
+        // the rows the planner hands NLopt: all of them, or the block maxima (screening is not
+        // traced: this adaptor has no constraint scales)
+        let o = if p.solver.constraint_rows == flatsense::scenario::ConstraintRows::Blocks {
+            let blocks = p.constraint_blocks(p.solver.block_samples);
+            solver.solve(&mut flatsense::plan::blocks::BlockMaxima::new(&mut logged, blocks), &x0)
+        } else {
+            solver.solve(&mut logged, &x0)
+        };
         println!("{:?} {} evals, f = {}", o.status, o.evaluations, o.objective);
     });
     Ok(())

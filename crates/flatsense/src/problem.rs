@@ -269,8 +269,8 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
 
     /// `||G||_mu` of `method` along a trajectory sampled in dual numbers, with its gradient along
     /// the trajectory's `W` directions: by the adjoint of the information ODE for `as`
-    /// ([`as_gramian_gradient`]); for `as-fl*`, the quadrature of eq. (21) in reverse and its end-point
-    /// maps in forward mode ([`as_fl_gramian_gradient`]) when the position is linear in `eta`, else
+    /// ([`as_gramian_gradient`]); for `as-fl*`, eq. (21) in reverse with its end-point matrices
+    /// in forward mode ([`as_fl_gramian_gradient`]) when the position is linear in `eta`, else
     /// forward mode throughout.
     pub fn objective_gradient<const W: usize>(
         &self,
@@ -282,7 +282,9 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             Method::As => {
                 as_gramian_gradient(&self.model, &self.info, &self.pattern, &self.curvature, traj, self.mu, work)
             }
-            _ if self.position_linear => as_fl_gramian_gradient(&self.model, &self.info, traj, method, self.mu),
+            _ if self.position_linear => {
+                as_fl_gramian_gradient(&self.model, &self.info, traj, method, self.mu, &mut work.measurement)
+            }
             _ => Ok(spectrum_with_gradient(&self.gramian(method, traj)?, self.mu)?),
         }
     }
@@ -300,17 +302,19 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// Hands the constraints of [`Problem::constraints`] to `sink` one by one, in the same order
     /// (so that a gradient pass can write values and Jacobian rows in place).
     pub fn for_each_constraint<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, mut sink: impl FnMut(T)) {
+        // plain-number bounds (`-q + lo`, not `T::cst(lo) - q`): a dual constant costs a
+        // subtraction of its zero derivatives per row (~1800 rows per evaluation)
         for j in 0..traj.len() {
             let (q, u) = (&traj.state[j], &traj.input[j]);
             for &(c, lo, hi) in &self.state_bounds {
-                sink(T::cst(lo) - q[c]);
-                sink(q[c] - T::cst(hi));
+                sink(-q[c] + lo);
+                sink(q[c] - hi);
             }
             for &(c, lo, hi) in &self.input_bounds {
-                sink(T::cst(lo) - u[c]);
-                sink(u[c] - T::cst(hi));
+                sink(-u[c] + lo);
+                sink(u[c] - hi);
             }
-            sink(T::cst(self.singularity_margin) - traj.margin[j]);
+            sink(-traj.margin[j] + self.singularity_margin);
         }
         if let TimingLaw::ConstantSpeed { speed } = self.law {
             sink(T::cst(speed * self.horizon.duration) - traj.jets.curve_length);
@@ -337,22 +341,40 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         out
     }
 
-    /// The entries of [`Problem::constraints`] grouped by kind into blocks of `samples`
-    /// consecutive half-step samples (the last block of a kind may be shorter; the curve length
-    /// is a block of its own), in the order of their first entries: what
-    /// `solver.constraint_rows = "blocks"` hands the solver the maximum of.
+    /// The entries of [`Problem::constraints`] grouped by constrained quantity into blocks of
+    /// `samples` consecutive half-step samples (the last block of a quantity may be shorter; the
+    /// curve length is a block of its own), in the order of their first entries: what
+    /// `solver.constraint_rows = "blocks"` hands the solver the maximum of. A quantity is a state
+    /// or input component with both sides of its bound (they cannot both be near active within a
+    /// few samples), the singularity margin joining the input it equals
+    /// ([`FlatSystem::margin_input`]); fewer rows mean less least-squares work in SLSQP.
     pub fn constraint_blocks(&self, samples: usize) -> Vec<Vec<usize>> {
         let samples = samples.max(1);
         let mut blocks: Vec<Vec<usize>> = Vec::new();
         let mut index = std::collections::HashMap::new();
         for (i, (kind, sample)) in self.constraint_kinds().into_iter().enumerate() {
-            let block = *index.entry((kind, sample / samples)).or_insert_with(|| {
+            let quantity = self.constrained_quantity(kind);
+            let block = *index.entry((quantity, sample / samples)).or_insert_with(|| {
                 blocks.push(Vec::new());
                 blocks.len() - 1
             });
             blocks[block].push(i);
         }
         blocks
+    }
+
+    /// The quantity a constraint of `kind` bounds, named by one of its kinds (see
+    /// [`Problem::constraint_blocks`]).
+    pub fn constrained_quantity(&self, kind: ConstraintKind) -> ConstraintKind {
+        match kind {
+            ConstraintKind::StateUpper(c) => ConstraintKind::StateLower(c),
+            ConstraintKind::InputUpper(c) => ConstraintKind::InputLower(c),
+            ConstraintKind::Singularity => match self.model.margin_input() {
+                Some(c) if self.input_bounds.iter().any(|b| b.0 == c) => ConstraintKind::InputLower(c),
+                _ => kind,
+            },
+            other => other,
+        }
     }
 
     /// A typical magnitude of each constraint of [`Problem::constraints`], in its units: the

@@ -240,12 +240,14 @@ pub struct Piecewise<T, const K: usize> {
     degree: usize,
     breaks: Vec<f64>,
     coeffs: Vec<SVector<T, K>>,
+    /// `factors[j (p + 1) + m] = m! / (m - j)!` for `m >= j`: the weights of derivative `j`
+    factors: Vec<f64>,
 }
 
 impl<T: Real, const K: usize> Piecewise<T, K> {
     /// Empty buffers, filled by [`BSpline::piecewise`].
     pub fn new() -> Self {
-        Self { degree: 0, breaks: Vec::new(), coeffs: Vec::new() }
+        Self { degree: 0, breaks: Vec::new(), coeffs: Vec::new(), factors: Vec::new() }
     }
 
     /// The span starts and the final break (`0, ..., 1`).
@@ -298,14 +300,11 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
                 continue;
             }
             // sum_{m >= j} c_m m!/(m-j)! x^(m-j), by Horner from the top
+            let f = &self.factors[j * p1..(j + 1) * p1];
             let mut acc = SVector::<T, K>::zeros();
             for m in (j..=self.degree).rev() {
-                let mut f = 1.0;
-                for t in (m - j + 1)..=m {
-                    f *= t as f64;
-                }
                 for d in 0..K {
-                    acc[d] = acc[d] * x + c[m][d] * f;
+                    acc[d] = acc[d] * x + c[m][d] * f[m];
                 }
             }
             *o = acc;
@@ -331,6 +330,18 @@ impl BSpline {
         out.degree = p;
         out.breaks.clear();
         out.coeffs.clear();
+        out.factors.clear();
+        for j in 0..=p {
+            for m in 0..=p {
+                let mut f = 1.0;
+                if m >= j {
+                    for t in (m - j + 1)..=m {
+                        f *= t as f64;
+                    }
+                }
+                out.factors.push(f);
+            }
+        }
         let mut derivs = [SVector::<T, K>::zeros(); 16];
         assert!(p < 16 && ws.max_order >= p, "workspace too small for the piecewise form");
         for span in p..self.count {

@@ -302,10 +302,13 @@ pub fn flat_jets<T: Real, const K: usize>(
     match *law {
         TimingLaw::Uniform => {
             let inv_t = 1.0 / horizon.duration;
+            // products with plain numbers: a dual constant would run the product rule's zero term
             let scale = |g: &mut [SVector<T, K>]| {
                 let mut factor = 1.0;
                 for gm in g.iter_mut() {
-                    *gm *= T::cst(factor);
+                    for x in gm.iter_mut() {
+                        *x = *x * factor;
+                    }
                     factor *= inv_t;
                 }
             };

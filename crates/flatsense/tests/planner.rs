@@ -154,6 +154,7 @@ fn quadrotor_optima_are_feasible_start_at_q0_and_improve_on_the_start() {
 fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     case: &str,
     problem: &Problem<M, N, K, NE>,
+    quantities_per_sample: usize,
 ) {
     let kinds = problem.constraint_kinds();
     let samples = problem.horizon.samples();
@@ -163,26 +164,35 @@ fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
         let blocks = problem.constraint_blocks(size);
         let mut seen = vec![0; kinds.len()];
         for block in &blocks {
-            assert!(!block.is_empty() && block.len() <= size, "{label}: a block of {}", block.len());
+            assert!(!block.is_empty(), "{label}: an empty block");
             let (kind, first) = kinds[block[0]];
+            let quantity = problem.constrained_quantity(kind);
             assert!(first % size == 0 || kind == ConstraintKind::CurveLength, "{label}: starts at sample {first}");
-            for (k, &i) in block.iter().enumerate() {
+            for &i in block {
                 seen[i] += 1;
-                assert_eq!(kinds[i], (kind, first + k), "{label}: block {block:?}");
+                let (k, sample) = kinds[i];
+                assert_eq!(problem.constrained_quantity(k), quantity, "{label}: block {block:?} mixes quantities");
+                assert!(sample >= first && sample < first + size, "{label}: block {block:?} spans sample {sample}");
             }
         }
         assert!(seen.iter().all(|&c| c == 1), "{label}: not a partition");
-        let expected = per_sample * samples.div_ceil(size) + (kinds.len() - per_sample * samples);
+        let expected = quantities_per_sample * samples.div_ceil(size) + (kinds.len() - per_sample * samples);
         assert_eq!(blocks.len(), expected, "{label}");
     }
 }
 
-/// `solver.constraint_rows = "blocks"` groups the constraints by kind into runs of consecutive
-/// samples: a partition, one kind per block, at most `block_samples` samples each.
+/// `solver.constraint_rows = "blocks"` groups the constraints by constrained quantity into runs
+/// of consecutive samples: a partition, one quantity per block, at most `block_samples` samples
+/// each. Quantities per sample: the unicycle's x, y, v (with the singularity margin v >= v_min),
+/// omega; the quadrotor's x, y, thrust (with the margin f >= f_min), torque.
 #[test]
-fn constraint_blocks_partition_the_constraints_by_kind_and_consecutive_samples() {
-    check_blocks("unicycle", &unicycle_problem());
-    check_blocks("quadrotor", &quadrotor_problem());
+fn constraint_blocks_partition_the_constraints_by_quantity_and_consecutive_samples() {
+    check_blocks("unicycle", &unicycle_problem(), 4);
+    check_blocks("quadrotor", &quadrotor_problem(), 4);
+    // without input bounds the margin is a quantity of its own
+    let mut problem = quadrotor_problem();
+    problem.input_bounds.clear();
+    check_blocks("quadrotor without input bounds", &problem, 3);
 }
 
 /// Every way of handing the rows to the solver (`solver.constraint_rows`) gives a feasible plan

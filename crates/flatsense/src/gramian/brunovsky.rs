@@ -14,7 +14,7 @@ use crate::error::Error;
 use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
-use crate::real::{Grad, derivative_of, jacobian};
+use crate::real::{Grad, derivative_of, jacobian, unit};
 use crate::tangent::Tangent;
 use crate::trajectory::Trajectory;
 use nalgebra::{Const, SMatrix, SVector};
@@ -70,11 +70,34 @@ where
     for j in 0..=last {
         let weight = simpson_weight(j, last, h);
         let (jp, w) = eta_measurement_information(model, info, traj, j)?;
-        let phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, traj.horizon.time(j) - tf));
-        let l = jp * phi;
+        let l = measurement_factor::<T, K, NE>(&jp, traj.horizon.time(j) - tf);
         g += congruence(&l, &w) * T::cst(weight);
     }
     Ok(g)
+}
+
+/// `L = H_eta exp(A_b s)` for the position Jacobian `jp = H_eta`: `exp(A_b s)` is block
+/// upper-triangular with blocks `s^(b-a) / (b-a)! I_K`, so column block `b` of `L` is
+/// `sum_(a <= b) s^(b-a) / (b-a)! jp_a` (no `NE x NE` product).
+fn measurement_factor<T: Real, const K: usize, const NE: usize>(jp: &SMatrix<T, 2, NE>, s: f64) -> SMatrix<T, 2, NE> {
+    let r = NE / K;
+    let mut coefficients = [0.0; crate::taylor::MAX_ORDER + 1];
+    coefficients[0] = 1.0;
+    for n in 1..r {
+        coefficients[n] = coefficients[n - 1] * (s / n as f64);
+    }
+    let mut out = SMatrix::<T, 2, NE>::zeros();
+    for b in 0..r {
+        for a in 0..=b {
+            let c = coefficients[b - a];
+            for d in 0..K {
+                for row in 0..2 {
+                    out[(row, b * K + d)] += jp[(row, a * K + d)] * c;
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The Gramian of `q` by letter eq. (21) in the variant `method` (`as-fl`, `as-fl-brunovsky` or
@@ -157,20 +180,24 @@ fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
 
 /// Methods `as-fl*` with the gradient of `||G||_mu` along the `W` directions of the dual
 /// trajectory, for models whose position is linear in `eta` (`H_eta` then depends on the path
-/// only through `W(p)`; the caller checks it).
+/// only through `W(p)`; the caller checks it). `measurement` is work memory.
 ///
-/// Eq. (21) is split: the end-point maps (`J_eta(t0)`, `Phi_eta`, `J_eta(t_f)^-1`, a few samples)
-/// are differentiated in forward mode with the quadrature held fixed; the quadrature, a sum of
-/// `2N + 1` per-sample terms, in reverse: its sensitivity `S_eta = D S D^T` (`D` = the first `n`
-/// columns of `J_eta(t_f)^-1`, `S` the mu-norm's) is contracted at each sample with
-/// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of
-/// `W` over the position.
+/// Reverse mode through eq. (21): with `S = d ||G||_mu / d G` and `G = D^T M D` (`D` = the first
+/// `n` columns of `J_eta(t_f)^-1`, `M = Phi^T P Phi + Q`, `P = J_eta(t0)^T P_qe0^-1 J_eta(t0)`,
+/// `Q` the quadrature), the gradient is
+/// `2 <M D S, dD> + 2 <P Phi S_eta, dPhi> + 2 <P_qe0^-1 J_eta(t0) Phi S_eta Phi^T, dJ_eta(t0)>
+/// + <S_eta, dQ>`, `S_eta = D S D^T`: the end-point matrices `J_eta(t0)`, `Phi`, `D` are
+/// differentiated in forward mode (a few samples), every product between them is in `f64`, and
+/// the quadrature, a sum of `2N + 1` per-sample terms, is contracted at each sample with
+/// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of `W`
+/// over the position.
 pub fn as_fl_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
     info: &Information<N, NE>,
     traj: &Trajectory<Grad<W>, N, K, NE>,
     method: Method,
     mu: f64,
+    measurement: &mut Vec<SMatrix<Grad<2>, 2, 2>>,
 ) -> Result<(Spectrum, SVector<f64, W>), Error>
 where
     M: FlatSystem<N, K, NE>,
@@ -180,34 +207,70 @@ where
     let h = traj.horizon.step;
     let eta0 = traj.eta[0].map(|x| x.re);
     let jp = position_jacobian(model, &eta0);
-    let factor = |j: usize| jp * brunovsky_exp::<NE>(K, traj.horizon.time(j) - tf);
-    let position = |j: usize| SVector::<f64, 2>::new(traj.state[j][0].re, traj.state[j][1].re);
+    let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, traj.horizon.time(j) - tf);
+    // W(p_j) with its gradient over the position, kept for the reverse sweep below
+    measurement.clear();
     let mut quadrature = SMatrix::<f64, NE, NE>::zeros();
     for j in 0..=last {
+        let p = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(traj.state[j][d].re, d));
         let w = info
             .sensor
-            .position_information(&position(j))
+            .position_information(&p)
             .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
-        quadrature += congruence(&factor(j), &w) * simpson_weight(j, last, h);
+        quadrature += congruence(&factor(j), &w.map(|x| x.re)) * simpson_weight(j, last, h);
+        measurement.push(w);
     }
-    let g = end_point_map(model, info, traj, method, lift::<Grad<W>, NE, NE>(&quadrature))?;
-    let (spectrum, s) = spectrum_sensitivity(&g.map(|x| x.re), mu)?;
-    let mut gradient = SVector::<f64, W>::zeros();
-    for a in 0..N {
-        for b in 0..N {
-            gradient += derivative_of(&g[(a, b)]) * s[(a, b)];
+
+    // the end-point maps: dual matrices, their values, and the Gramian in f64
+    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let j0_value = j0.map(|x| x.re);
+    let prior_eta = congruence(&j0_value, &info.extended_prior);
+    let delta = -tf;
+    let exp = lift::<Grad<W>, NE, NE>(&brunovsky_exp::<NE>(K, delta));
+    let phi = match method {
+        Method::AsFlBrunovsky => exp,
+        _ => {
+            let y = lift::<Grad<W>, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
+            let z = model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+            match method {
+                Method::AsFlCorrected => exp - y * model.decoupling(&traj.extended_state[last]).0 * z,
+                _ => exp + y * z,
+            }
         }
+    };
+    let phi_value = phi.map(|x| x.re);
+    let m = congruence(&phi_value, &prior_eta) + quadrature;
+    let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
+    let d_value = d.map(|x| x.re);
+    let g = congruence(&d_value, &m).fixed_view::<N, N>(0, 0).into_owned();
+    if g.iter().any(|x| !x.is_finite()) {
+        return Err(GramianError::NonFinite { method }.into());
     }
-    let d = model.eta_jacobian_inverse(&traj.extended_state[last].map(|x| x.re));
-    let dn = d.fixed_view::<NE, N>(0, 0).into_owned();
+    let (spectrum, s) = spectrum_sensitivity(&g, mu)?;
+
+    let dn = d_value.fixed_view::<NE, N>(0, 0).into_owned();
     let s_eta = dn * s * dn.transpose();
-    for j in 0..=last {
+    let mut gradient = SVector::<f64, W>::zeros();
+    let mut contract = |weights: &SMatrix<f64, NE, NE>, dual: &SMatrix<Grad<W>, NE, NE>| {
+        for (w, x) in weights.iter().zip(dual.iter()) {
+            gradient += derivative_of(x) * (2.0 * w);
+        }
+    };
+    let mut weights_d = SMatrix::<f64, NE, NE>::zeros();
+    weights_d.fixed_view_mut::<NE, N>(0, 0).copy_from(&(m * dn * s));
+    contract(&weights_d, &d);
+    if method != Method::AsFlBrunovsky {
+        contract(&(prior_eta * phi_value * s_eta), &phi);
+    }
+    contract(&(info.extended_prior * j0_value * (phi_value * s_eta * phi_value.transpose())), &j0);
+
+    for (j, w) in measurement.iter().enumerate() {
         let l = factor(j);
-        let m = l * s_eta * l.transpose() * simpson_weight(j, last, h);
-        let dp = info
-            .sensor
-            .position_information_gradient(&position(j), &m)
-            .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
+        let weights = l * s_eta * l.transpose() * simpson_weight(j, last, h);
+        let mut dp = SVector::<f64, 2>::zeros();
+        for (c, x) in weights.iter().zip(w.iter()) {
+            dp += derivative_of(x) * *c;
+        }
         gradient += derivative_of(&traj.state[j][0]) * dp[0] + derivative_of(&traj.state[j][1]) * dp[1];
     }
     Ok((spectrum, gradient))

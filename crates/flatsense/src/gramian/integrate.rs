@@ -136,6 +136,9 @@ pub struct CoefficientSensitivities<const D: usize> {
     states: Vec<SMatrix<f64, D, D>>,
     /// the coefficients of every step's three stages
     stages: Vec<Stages<f64, D>>,
+    /// `H_p^T W H_p` at every sample with its gradient over the position (the reverse sweep of
+    /// the Brunovsky methods, [`super::brunovsky::as_fl_gramian_gradient`])
+    pub measurement: Vec<SMatrix<crate::real::Grad<2>, 2, 2>>,
 }
 
 /// Reverse mode (the adjoint) of [`integrate_information`] in `f64`: integrates forward exactly as

@@ -88,6 +88,14 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
         &[]
     }
 
+    /// The physical input whose value [`Self::singularity_margin`] is, if it is one (unicycle `v`,
+    /// quadrotor `f`): the solver then treats the margin and that input's bounds as one
+    /// constrained quantity (`solver.constraint_rows = "blocks"`). Only the solver's efficiency
+    /// depends on it.
+    fn margin_input(&self) -> Option<usize> {
+        None
+    }
+
     /// The relative degree `r = NE / K`.
     fn relative_degree(&self) -> usize {
         NE / K

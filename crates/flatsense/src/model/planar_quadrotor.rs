@@ -83,6 +83,24 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         (e, gamma)
     }
 
+    /// `u_e = E^-1 (v - Gamma)` in closed form: `det E = f / (m^2 J)`, so
+    /// `f'' = m (-sin w_0 + cos w_1)` and `tau = -(m J / f) (cos w_0 + sin w_1)` with
+    /// `w = v - Gamma` (`None` at `f = 0`). A third of the generic solve's work in dual numbers.
+    fn extended_input<T: Real>(&self, qe: &SVector<T, 8>, v: &SVector<T, 2>) -> Option<SVector<T, 2>> {
+        let (s, c) = qe[4].sin_cos();
+        let (omega, f, fd) = (qe[5], qe[6], qe[7]);
+        let f_value = f.value();
+        if !f_value.is_finite() || f_value.abs() < 1e-300 {
+            return None;
+        }
+        let inv_m = 1.0 / self.mass;
+        let w0 = v[0] - (fd * -2.0 * omega * c + f * omega * omega * s) * inv_m;
+        let w1 = v[1] - (fd * -2.0 * omega * s - f * omega * omega * c) * inv_m;
+        let fdd = (c * w1 - s * w0) * self.mass;
+        let tau = -(c * w0 + s * w1) * (self.mass * self.inertia) / f;
+        Some(SVector::from([fdd, tau]))
+    }
+
     fn physical_input<T: Real>(&self, qe: &SVector<T, 8>, ue: &SVector<T, 2>) -> SVector<T, 2> {
         SVector::from([qe[6], ue[1]])
     }
@@ -94,6 +112,11 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
     /// The flat output is the position.
     fn position_of_eta<T: Real>(&self, eta: &SVector<T, 8>) -> SVector<T, 2> {
         SVector::<T, 2>::new(eta[0], eta[1])
+    }
+
+    /// The margin is `f`, input 0.
+    fn margin_input(&self) -> Option<usize> {
+        Some(0)
     }
 
     fn angle_components(&self) -> &'static [usize] {

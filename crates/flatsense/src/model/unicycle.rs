@@ -51,6 +51,11 @@ impl FlatSystem<3, 2, 4> for Unicycle {
         SVector::<T, 2>::new(eta[0], eta[1])
     }
 
+    /// The margin is `v`, input 0.
+    fn margin_input(&self) -> Option<usize> {
+        Some(0)
+    }
+
     fn angle_components(&self) -> &'static [usize] {
         &[2]
     }

@@ -148,7 +148,6 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             offset += remaining.min(16);
         }
         check_finite(gradient)?;
-        check_finite(jacobian)?;
         spectrum.ok_or_else(|| Error::Invalid { field: "decision".into(), message: "is empty".into() })
     }
 
@@ -172,16 +171,22 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         // values and Jacobian rows written in place (a buffer of W-wide duals costs a copy each)
         let values = &mut self.constraints;
         values.clear();
+        let mut finite = true;
         self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
             let row = values.len() * n + offset;
             // an element loop: `copy_from_slice` of a run-time length is a `memmove` call, which
-            // cost ~7 % of a unicycle gradient evaluation at ~1800 rows
+            // cost ~7 % of a unicycle gradient evaluation at ~1800 rows; the finiteness check rides
+            // along (a second pass over the Jacobian cost ~2 %)
             for (o, v) in jacobian[row..row + seeded].iter_mut().zip(derivative_of(&c).iter()) {
                 *o = *v;
+                finite &= v.is_finite();
             }
             values.push(c.re);
         });
         check_finite(&self.constraints)?;
+        if !finite {
+            check_finite(jacobian)?;
+        }
         Ok(s)
     }
 }
