@@ -321,6 +321,26 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         }
     }
 
+    /// The constraint of `kind` at half-step sample `sample`: the entry of
+    /// [`Problem::constraints`] that [`Problem::constraint_kinds`] labels so, by the same formula
+    /// (bit for bit, derivatives included). `kind` must be one of this problem's.
+    pub fn constraint_at<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, kind: ConstraintKind, sample: usize) -> T {
+        let bound = |bounds: &[(usize, f64, f64)], c: usize| {
+            bounds.iter().find(|b| b.0 == c).map_or((f64::NAN, f64::NAN), |&(_, lo, hi)| (lo, hi))
+        };
+        match kind {
+            ConstraintKind::StateLower(c) => -traj.state[sample][c] + bound(&self.state_bounds, c).0,
+            ConstraintKind::StateUpper(c) => traj.state[sample][c] - bound(&self.state_bounds, c).1,
+            ConstraintKind::InputLower(c) => -traj.input[sample][c] + bound(&self.input_bounds, c).0,
+            ConstraintKind::InputUpper(c) => traj.input[sample][c] - bound(&self.input_bounds, c).1,
+            ConstraintKind::Singularity => -traj.margin[sample] + self.singularity_margin,
+            ConstraintKind::CurveLength => match self.law {
+                TimingLaw::ConstantSpeed { speed } => T::cst(speed * self.horizon.duration) - traj.jets.curve_length,
+                TimingLaw::Uniform => T::cst(f64::NAN),
+            },
+        }
+    }
+
     /// What each entry of [`Problem::constraints`] bounds, with its half-step sample index.
     pub fn constraint_kinds(&self) -> Vec<(ConstraintKind, usize)> {
         let mut out = Vec::new();

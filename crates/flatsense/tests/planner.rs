@@ -195,6 +195,59 @@ fn constraint_blocks_partition_the_constraints_by_quantity_and_consecutive_sampl
     check_blocks("quadrotor without input bounds", &problem, 3);
 }
 
+/// The selected-rows gradient evaluation (what `blocks` uses) writes exactly the rows of the full
+/// Jacobian it is asked for, and `Problem::constraint_at` is each constraint bit for bit.
+fn check_selected_rows<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    case: &str,
+    problem: &Problem<M, N, K, NE>,
+) {
+    let x = problem.initial_decision(InitialGuess::Random { seed: 4, index: 2 }).expect("a random start");
+    let n = x.len();
+    for method in [Method::As, Method::AsFl] {
+        let mut evaluator = Evaluator::new(problem, method);
+        let m = evaluator.constraint_count();
+        let (mut gradient, mut jacobian) = (vec![0.0; n], vec![0.0; n * m]);
+        let full = evaluator.evaluate_with_gradient(&x, &mut gradient, &mut jacobian).expect("regular");
+        let values = evaluator.constraints().to_vec();
+        // constraint_at on the f64 trajectory against the f64 evaluation's values (the dual rows
+        // are compared below)
+        evaluator.evaluate(&x).expect("regular");
+        let traj = evaluator.trajectory().clone();
+        for (i, &(kind, sample)) in problem.constraint_kinds().iter().enumerate() {
+            let value = evaluator.constraints()[i];
+            assert_eq!(problem.constraint_at(&traj, kind, sample).to_bits(), value.to_bits(), "{case}: row {i}");
+        }
+        // every 7th row, then the largest one again (a row may be picked twice)
+        let mut seen = Vec::new();
+        let mut select = |v: &[f64], rows: &mut Vec<usize>| {
+            seen = v.to_vec();
+            rows.clear();
+            rows.extend((0..m).step_by(7));
+            rows.push((0..m).fold(0, |a, i| if v[i] > v[a] { i } else { a }));
+        };
+        let picked: Vec<usize> = (0..m).step_by(7).collect();
+        let mut selected_gradient = vec![0.0; n];
+        let mut selected = vec![f64::NAN; n * (picked.len() + 1)];
+        let s = evaluator
+            .evaluate_with_selected_rows(&x, &mut selected_gradient, &mut select, &mut selected)
+            .expect("regular");
+        assert_eq!((s.mu_norm, s.lambda_min), (full.mu_norm, full.lambda_min), "{case} {method}");
+        assert_eq!(selected_gradient, gradient, "{case} {method}");
+        assert_eq!(seen, values, "{case} {method}: select sees every value");
+        assert_eq!(evaluator.constraints(), &values[..], "{case} {method}: the gradient pass's values");
+        let largest = (0..m).fold(0, |a, i| if values[i] > values[a] { i } else { a });
+        for (k, &i) in picked.iter().chain([largest].iter()).enumerate() {
+            assert_eq!(selected[k * n..(k + 1) * n], jacobian[i * n..(i + 1) * n], "{case} {method}: row {i}");
+        }
+    }
+}
+
+#[test]
+fn selected_jacobian_rows_are_those_of_the_full_jacobian() {
+    check_selected_rows("unicycle", &unicycle_problem());
+    check_selected_rows("quadrotor", &quadrotor_problem());
+}
+
 /// Every way of handing the rows to the solver (`solver.constraint_rows`) gives a feasible plan
 /// that improves on its start, checked against every constraint (the shipped quadrotor uses
 /// `blocks`, the unicycle `screened`).

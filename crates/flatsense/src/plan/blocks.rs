@@ -12,29 +12,28 @@ pub struct BlockMaxima<'a> {
     /// indices of `inner`'s constraints, a partition of them
     blocks: Vec<Vec<usize>>,
     values: Vec<f64>,
-    jacobian: Vec<f64>,
 }
 
 impl<'a> BlockMaxima<'a> {
     /// `inner`'s constraints grouped by `blocks` (each a non-empty list of constraint indices).
     pub fn new(inner: &'a mut dyn Nlp, blocks: Vec<Vec<usize>>) -> Self {
-        let (n, m) = (inner.dimension(), inner.constraint_count());
-        Self { inner, blocks, values: vec![0.0; m], jacobian: vec![0.0; m * n] }
+        let m = inner.constraint_count();
+        Self { inner, blocks, values: vec![0.0; m] }
     }
+}
 
-    /// The entry of `block` with the largest value (a NaN one if any, so that it is not hidden).
-    fn largest(&self, block: &[usize]) -> usize {
-        let mut best = block[0];
-        for &i in block {
-            if self.values[i].is_nan() {
-                return i;
-            }
-            if self.values[i] > self.values[best] {
-                best = i;
-            }
+/// The entry of `block` with the largest value (a NaN one if any, so that it is not hidden).
+fn largest(values: &[f64], block: &[usize]) -> usize {
+    let mut best = block[0];
+    for &i in block {
+        if values[i].is_nan() {
+            return i;
         }
-        best
+        if values[i] > values[best] {
+            best = i;
+        }
     }
+    best
 }
 
 impl Nlp for BlockMaxima<'_> {
@@ -47,28 +46,27 @@ impl Nlp for BlockMaxima<'_> {
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
         self.inner.bounds()
     }
+    /// The inner problem writes the Jacobian rows of the blocks' largest entries only
+    /// ([`Nlp::evaluate_selected`]): one row in ~10 of the ~1800.
     fn evaluate(
         &mut self,
         x: &[f64],
         constraints: &mut [f64],
         derivatives: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<f64, String> {
-        let n = self.inner.dimension();
-        let (f, mut jacobian) = match derivatives {
+        let blocks = &self.blocks;
+        let f = match derivatives {
             Some((gradient, jacobian)) => {
-                (self.inner.evaluate(x, &mut self.values, Some((gradient, &mut self.jacobian)))?, Some(jacobian))
+                let mut select = |values: &[f64], rows: &mut Vec<usize>| {
+                    rows.clear();
+                    rows.extend(blocks.iter().map(|block| largest(values, block)));
+                };
+                self.inner.evaluate_selected(x, &mut self.values, gradient, &mut select, jacobian)?
             }
-            None => (self.inner.evaluate(x, &mut self.values, None)?, None),
+            None => self.inner.evaluate(x, &mut self.values, None)?,
         };
-        for (b, (c, block)) in constraints.iter_mut().zip(&self.blocks).enumerate() {
-            let i = self.largest(block);
-            *c = self.values[i];
-            if let Some(jacobian) = jacobian.as_deref_mut() {
-                // an element loop, as in the evaluator (no `memmove` call per row)
-                for (o, v) in jacobian[b * n..(b + 1) * n].iter_mut().zip(&self.jacobian[i * n..(i + 1) * n]) {
-                    *o = *v;
-                }
-            }
+        for (c, block) in constraints.iter_mut().zip(blocks) {
+            *c = self.values[largest(&self.values, block)];
         }
         Ok(f)
     }

@@ -9,7 +9,7 @@ use crate::gramian::CoefficientSensitivities;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
-use crate::problem::Problem;
+use crate::problem::{ConstraintKind, Problem};
 use crate::real::{Grad, derivative_of, unit};
 use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::SVector;
@@ -28,6 +28,10 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     constraints: Vec<f64>,
     passes: PassBuffers<N, K, NE>,
     adjoint: CoefficientSensitivities<N>,
+    /// what each constraint bounds, at which sample ([`Problem::constraint_kinds`])
+    kinds: Vec<(ConstraintKind, usize)>,
+    /// the Jacobian rows selected in the last [`Self::evaluate_with_selected_rows`]
+    rows: Vec<usize>,
 }
 
 /// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
@@ -73,6 +77,8 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             constraints: Vec::new(),
             passes: PassBuffers::default(),
             adjoint: CoefficientSensitivities::default(),
+            kinds: problem.constraint_kinds(),
+            rows: Vec::new(),
         }
     }
 
@@ -93,7 +99,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
 
     /// Number of inequality constraints.
     pub fn constraint_count(&self) -> usize {
-        self.problem.constraint_kinds().len()
+        self.kinds.len()
     }
 
     /// Constraint values of the last evaluation.
@@ -132,17 +138,37 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         gradient: &mut [f64],
         jacobian: &mut [f64],
     ) -> Result<Spectrum, Error> {
+        self.passes(x, gradient, Rows::All(jacobian))
+    }
+
+    /// Like [`Self::evaluate_with_gradient`], but only the Jacobian rows that `select` picks from
+    /// the constraint values (it pushes their indices onto its second argument, cleared): row `k`
+    /// of `jacobian` (`n` entries) is the gradient of the `k`-th. Bit for bit the rows of the full
+    /// Jacobian, without writing the ~1800 others (`solver.constraint_rows = "blocks"` needs one
+    /// in ~10).
+    pub fn evaluate_with_selected_rows(
+        &mut self,
+        x: &[f64],
+        gradient: &mut [f64],
+        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
+        jacobian: &mut [f64],
+    ) -> Result<Spectrum, Error> {
+        self.passes(x, gradient, Rows::Selected { select, jacobian })
+    }
+
+    /// The forward passes of `W`-wide duals covering the `n` variables.
+    fn passes(&mut self, x: &[f64], gradient: &mut [f64], mut rows: Rows<'_>) -> Result<Spectrum, Error> {
         let n = x.len();
         let mut offset = 0;
         let mut spectrum = None;
         while offset < n {
             let remaining = n - offset;
             let s = match remaining {
-                0..=4 => self.pass::<4>(x, offset, gradient, jacobian)?,
-                5..=8 => self.pass::<8>(x, offset, gradient, jacobian)?,
-                9..=10 => self.pass::<10>(x, offset, gradient, jacobian)?,
-                11..=12 => self.pass::<12>(x, offset, gradient, jacobian)?,
-                _ => self.pass::<16>(x, offset, gradient, jacobian)?,
+                0..=4 => self.pass::<4>(x, offset, gradient, &mut rows)?,
+                5..=8 => self.pass::<8>(x, offset, gradient, &mut rows)?,
+                9..=10 => self.pass::<10>(x, offset, gradient, &mut rows)?,
+                11..=12 => self.pass::<12>(x, offset, gradient, &mut rows)?,
+                _ => self.pass::<16>(x, offset, gradient, &mut rows)?,
             };
             spectrum = Some(s);
             offset += remaining.min(16);
@@ -157,7 +183,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         x: &[f64],
         offset: usize,
         gradient: &mut [f64],
-        jacobian: &mut [f64],
+        rows: &mut Rows<'_>,
     ) -> Result<Spectrum, Error> {
         let n = x.len();
         let buf = self.passes.get::<W>();
@@ -172,23 +198,53 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         let values = &mut self.constraints;
         values.clear();
         let mut finite = true;
-        self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
-            let row = values.len() * n + offset;
-            // an element loop: `copy_from_slice` of a run-time length is a `memmove` call, which
-            // cost ~7 % of a unicycle gradient evaluation at ~1800 rows; the finiteness check rides
-            // along (a second pass over the Jacobian cost ~2 %)
-            for (o, v) in jacobian[row..row + seeded].iter_mut().zip(derivative_of(&c).iter()) {
+        // an element loop: `copy_from_slice` of a run-time length is a `memmove` call, which cost
+        // ~7 % of a unicycle gradient evaluation at ~1800 rows; the finiteness check rides along
+        // (a second pass over the Jacobian cost ~2 %)
+        let mut write = |out: &mut [f64], c: &Grad<W>| {
+            for (o, v) in out.iter_mut().zip(derivative_of(c).iter()) {
                 *o = *v;
                 finite &= v.is_finite();
             }
-            values.push(c.re);
-        });
-        check_finite(&self.constraints)?;
-        if !finite {
-            check_finite(jacobian)?;
+        };
+        match rows {
+            Rows::All(jacobian) => {
+                self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
+                    let row = values.len() * n + offset;
+                    write(&mut jacobian[row..row + seeded], &c);
+                    values.push(c.re);
+                });
+                check_finite(values)?;
+                if !finite {
+                    check_finite(jacobian)?;
+                }
+            }
+            Rows::Selected { select, jacobian } => {
+                self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| values.push(c.re));
+                check_finite(values)?;
+                if offset == 0 {
+                    select(values, &mut self.rows);
+                }
+                for (k, &i) in self.rows.iter().enumerate() {
+                    let (kind, sample) = self.kinds[i];
+                    let c = self.problem.constraint_at(&buf.trajectory, kind, sample);
+                    write(&mut jacobian[k * n + offset..k * n + offset + seeded], &c);
+                }
+                if !finite {
+                    check_finite(jacobian)?;
+                }
+            }
         }
         Ok(s)
     }
+}
+
+/// Which constraint Jacobian rows a gradient evaluation writes.
+enum Rows<'a> {
+    /// all of them, `m x n`
+    All(&'a mut [f64]),
+    /// those `select` picks from the values, in its order
+    Selected { select: &'a mut dyn FnMut(&[f64], &mut Vec<usize>), jacobian: &'a mut [f64] },
 }
 
 fn check_finite(values: &[f64]) -> Result<(), Error> {

@@ -77,6 +77,18 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> N
         constraints.copy_from_slice(self.evaluator.constraints());
         Ok(s.mu_norm)
     }
+    fn evaluate_selected(
+        &mut self,
+        x: &[f64],
+        constraints: &mut [f64],
+        gradient: &mut [f64],
+        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
+        jacobian: &mut [f64],
+    ) -> Result<f64, String> {
+        let s = self.evaluator.evaluate_with_selected_rows(x, gradient, select, jacobian).map_err(|e| e.to_string())?;
+        constraints.copy_from_slice(self.evaluator.constraints());
+        Ok(s.mu_norm)
+    }
     fn constraint_scales(&self) -> Option<Vec<f64>> {
         self.screened.then(|| self.evaluator.problem().constraint_scales())
     }

@@ -24,6 +24,29 @@ pub trait Nlp {
         constraints: &mut [f64],
         derivatives: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<f64, String>;
+    /// Like [`Self::evaluate`] with derivatives, but only the Jacobian rows that `select` picks:
+    /// `select` receives every constraint value (once) and pushes the indices of the rows wanted
+    /// onto its second argument (cleared), and row `k` of `jacobian` (`n` entries) is the
+    /// gradient of the `k`-th of them. The default evaluates the whole Jacobian and copies those
+    /// rows; an `Nlp` whose full Jacobian is costly to write overrides it.
+    fn evaluate_selected(
+        &mut self,
+        x: &[f64],
+        constraints: &mut [f64],
+        gradient: &mut [f64],
+        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
+        jacobian: &mut [f64],
+    ) -> Result<f64, String> {
+        let n = self.dimension();
+        let mut full = vec![0.0; n * self.constraint_count()];
+        let f = self.evaluate(x, constraints, Some((gradient, &mut full)))?;
+        let mut rows = Vec::new();
+        select(constraints, &mut rows);
+        for (k, &i) in rows.iter().enumerate() {
+            jacobian[k * n..(k + 1) * n].copy_from_slice(&full[i * n..(i + 1) * n]);
+        }
+        Ok(f)
+    }
     /// A typical magnitude of each constraint (e.g. the width of the bound it encodes), in the
     /// constraint's units. When given, the solver may leave out the constraints that are far from
     /// active (`g_i < -SCREENING * scale_i`) and adds them back once they come close; `None` (the
