@@ -28,7 +28,13 @@ impl<M: flatsense::model::FlatSystem<N, K, NE>, const N: usize, const K: usize, 
             Some((g, j)) => {
                 let r = self.0.evaluate_with_gradient(x, g, j);
                 if let Ok(s) = &r {
-                    println!("  grad norm {:.3e} at f = {:.4} x {:.3?} g {:.3?}", g.iter().map(|v| v * v).sum::<f64>().sqrt(), s.mu_norm, x, g);
+                    println!(
+                        "  grad norm {:.3e} at f = {:.4} x {:.3?} g {:.3?}",
+                        g.iter().map(|v| v * v).sum::<f64>().sqrt(),
+                        s.mu_norm,
+                        x,
+                        g
+                    );
                 }
                 r
             }

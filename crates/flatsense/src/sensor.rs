@@ -1,7 +1,7 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
 use crate::Real;
-use crate::real::{Grad, derivative_of, jacobian, unit};
+use crate::real::{Grad, derivative_of, unit};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
@@ -111,9 +111,16 @@ impl RangeSensor {
         (0..self.len()).map(|i| self.range(i, p)).fold(f64::INFINITY, f64::min)
     }
 
-    /// Gradient of range `i` with respect to the position, by automatic differentiation.
+    /// Gradient of range `i` with respect to the position, `(p - p_Mi) / ||p - p_Mi||` (the unit
+    /// vector from the marker; written out rather than differentiated: the Gramians evaluate it
+    /// in dual numbers at every sample, where a nested dual `sqrt` cost ~7 % of a quadrotor
+    /// AS-FL solve; tested against finite differences).
     pub fn range_gradient<T: Real>(&self, i: usize, p: &SVector<T, 2>) -> SVector<T, 2> {
-        jacobian(|q| SVector::<_, 1>::new(self.range(i, q)), p).transpose()
+        let m = self.markers[i];
+        let dx = p[0] - m[0];
+        let dy = p[1] - m[1];
+        let r = (dx * dx + dy * dy).sqrt();
+        SVector::<T, 2>::new(dx / r, dy / r)
     }
 
     /// `H_p^T W H_p` (2 x 2, position block of `H^T W H`) at position `p`; `None` closer than
@@ -121,19 +128,21 @@ impl RangeSensor {
     pub fn position_information<T: Real>(&self, p: &SVector<T, 2>) -> Option<SMatrix<T, 2, 2>> {
         let n = self.len();
         let mut out = SMatrix::<T, 2, 2>::zeros();
-        let diagonal = (0..n).all(|a| (0..a).all(|b| self.weight_factor[(a, b)] == 0.0));
         for c in 0..n {
-            // w_c = sum_a L[a, c] grad h_a, so that H^T W H = sum_c w_c w_c^T
+            // w_c = sum_a L[a, c] grad h_a, so that H^T W H = sum_c w_c w_c^T (a diagonal `W`
+            // has zeros below the diagonal of `L`: one term each)
             let mut w = SVector::<T, 2>::zeros();
             for a in c..n {
                 let l = self.weight_factor[(a, c)];
-                if l == 0.0 || (diagonal && a != c) {
+                if l == 0.0 {
                     continue;
                 }
                 if self.range(a, &p.map(|x| x.value())) < MARKER_CLEARANCE {
                     return None;
                 }
-                w += self.range_gradient(a, p) * T::cst(l);
+                let g = self.range_gradient(a, p);
+                w[0] += g[0] * l;
+                w[1] += g[1] * l;
             }
             out += w * w.transpose();
         }

@@ -233,21 +233,19 @@ impl BSpline {
 }
 
 /// The curve in piecewise-polynomial form: per knot span `[a_k, a_{k+1})` the Taylor coefficients
-/// `c_m = gamma^(m)(a_k) / m!`, so that evaluation is a Horner scheme (no basis recursion). The end
+/// `c_m = gamma^(m)(a_k) / m!`, so that evaluation is a Taylor shift (no basis recursion). The end
 /// pieces extend beyond `[0, 1]`.
 #[derive(Debug, Clone)]
 pub struct Piecewise<T, const K: usize> {
     degree: usize,
     breaks: Vec<f64>,
     coeffs: Vec<SVector<T, K>>,
-    /// `factors[j (p + 1) + m] = m! / (m - j)!` for `m >= j`: the weights of derivative `j`
-    factors: Vec<f64>,
 }
 
 impl<T: Real, const K: usize> Piecewise<T, K> {
     /// Empty buffers, filled by [`BSpline::piecewise`].
     pub fn new() -> Self {
-        Self { degree: 0, breaks: Vec::new(), coeffs: Vec::new(), factors: Vec::new() }
+        Self { degree: 0, breaks: Vec::new(), coeffs: Vec::new() }
     }
 
     /// The span starts and the final break (`0, ..., 1`).
@@ -294,20 +292,37 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
         // `x` and the factorials are plain numbers: dual-times-f64 products skip the product
         // rule's zero term
         let x = s - self.breaks[k];
-        for (j, o) in out.iter_mut().enumerate() {
-            if j > self.degree {
-                *o = SVector::zeros();
-                continue;
+        if out.len() >= p1 {
+            out[..p1].copy_from_slice(c);
+            taylor_shift(&mut out[..p1], x);
+            out[p1..].iter_mut().for_each(|o| *o = SVector::zeros());
+        } else {
+            let mut all = [SVector::<T, K>::zeros(); 16];
+            all[..p1].copy_from_slice(c);
+            taylor_shift(&mut all[..p1], x);
+            out.copy_from_slice(&all[..out.len()]);
+        }
+        // gamma^(j) = j! b_j
+        let mut factorial = 1.0;
+        for (j, o) in out.iter_mut().enumerate().take(p1).skip(2) {
+            factorial *= j as f64;
+            for v in o.iter_mut() {
+                *v = *v * factorial;
             }
-            // sum_{m >= j} c_m m!/(m-j)! x^(m-j), by Horner from the top
-            let f = &self.factors[j * p1..(j + 1) * p1];
-            let mut acc = SVector::<T, K>::zeros();
-            for m in (j..=self.degree).rev() {
-                for d in 0..K {
-                    acc[d] = acc[d] * x + c[m][d] * f[m];
-                }
+        }
+    }
+}
+
+/// Re-expands `sum_m b_m y^m` about `y = x` in place (repeated synthetic division, `p (p + 1) / 2`
+/// multiply-adds for degree `p`): afterwards `b_m` is the `m`-th derivative at `x` over `m!`.
+fn taylor_shift<T: Real, const K: usize>(b: &mut [SVector<T, K>], x: f64) {
+    let p = b.len() - 1;
+    for i in 0..p {
+        for m in (i..p).rev() {
+            let next = b[m + 1];
+            for d in 0..K {
+                b[m][d] += next[d] * x;
             }
-            *o = acc;
         }
     }
 }
@@ -330,18 +345,6 @@ impl BSpline {
         out.degree = p;
         out.breaks.clear();
         out.coeffs.clear();
-        out.factors.clear();
-        for j in 0..=p {
-            for m in 0..=p {
-                let mut f = 1.0;
-                if m >= j {
-                    for t in (m - j + 1)..=m {
-                        f *= t as f64;
-                    }
-                }
-                out.factors.push(f);
-            }
-        }
         let mut derivs = [SVector::<T, K>::zeros(); 16];
         assert!(p < 16 && ws.max_order >= p, "workspace too small for the piecewise form");
         for span in p..self.count {
