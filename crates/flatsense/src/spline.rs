@@ -307,7 +307,7 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
         for (j, o) in out.iter_mut().enumerate().take(p1).skip(2) {
             factorial *= j as f64;
             for v in o.iter_mut() {
-                *v = *v * factorial;
+                *v *= factorial;
             }
         }
     }

@@ -307,7 +307,7 @@ pub fn flat_jets<T: Real, const K: usize>(
                 let mut factor = 1.0;
                 for gm in g.iter_mut() {
                     for x in gm.iter_mut() {
-                        *x = *x * factor;
+                        *x *= factor;
                     }
                     factor *= inv_t;
                 }

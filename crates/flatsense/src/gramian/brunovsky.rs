@@ -184,9 +184,9 @@ fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
 ///
 /// Reverse mode through eq. (21): with `S = d ||G||_mu / d G` and `G = D^T M D` (`D` = the first
 /// `n` columns of `J_eta(t_f)^-1`, `M = Phi^T P Phi + Q`, `P = J_eta(t0)^T P_qe0^-1 J_eta(t0)`,
-/// `Q` the quadrature), the gradient is
-/// `2 <M D S, dD> + 2 <P Phi S_eta, dPhi> + 2 <P_qe0^-1 J_eta(t0) Phi S_eta Phi^T, dJ_eta(t0)>
-/// + <S_eta, dQ>`, `S_eta = D S D^T`: the end-point matrices `J_eta(t0)`, `Phi`, `D` are
+/// `Q` the quadrature), the gradient is the sum of `2 <M D S, dD>`, `2 <P Phi S_eta, dPhi>`,
+/// `2 <P_qe0^-1 J_eta(t0) Phi S_eta Phi^T, dJ_eta(t0)>` and `<S_eta, dQ>`, with
+/// `S_eta = D S D^T`: the end-point matrices `J_eta(t0)`, `Phi`, `D` are
 /// differentiated in forward mode (a few samples), every product between them is in `f64`, and
 /// the quadrature, a sum of `2N + 1` per-sample terms, is contracted at each sample with
 /// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of `W`
