@@ -302,22 +302,20 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// Hands the constraints of [`Problem::constraints`] to `sink` one by one, in the same order
     /// (so that a gradient pass can write values and Jacobian rows in place).
     pub fn for_each_constraint<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, mut sink: impl FnMut(T)) {
-        // plain-number bounds (`-q + lo`, not `T::cst(lo) - q`): a dual constant costs a
-        // subtraction of its zero derivatives per row (~1800 rows per evaluation)
         for j in 0..traj.len() {
             let (q, u) = (&traj.state[j], &traj.input[j]);
             for &(c, lo, hi) in &self.state_bounds {
-                sink(-q[c] + lo);
-                sink(q[c] - hi);
+                sink(below(q[c], lo));
+                sink(above(q[c], hi));
             }
             for &(c, lo, hi) in &self.input_bounds {
-                sink(-u[c] + lo);
-                sink(u[c] - hi);
+                sink(below(u[c], lo));
+                sink(above(u[c], hi));
             }
-            sink(-traj.margin[j] + self.singularity_margin);
+            sink(below(traj.margin[j], self.singularity_margin));
         }
         if let TimingLaw::ConstantSpeed { speed } = self.law {
-            sink(T::cst(speed * self.horizon.duration) - traj.jets.curve_length);
+            sink(below(traj.jets.curve_length, speed * self.horizon.duration));
         }
     }
 
@@ -329,13 +327,13 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             bounds.iter().find(|b| b.0 == c).map_or((f64::NAN, f64::NAN), |&(_, lo, hi)| (lo, hi))
         };
         match kind {
-            ConstraintKind::StateLower(c) => -traj.state[sample][c] + bound(&self.state_bounds, c).0,
-            ConstraintKind::StateUpper(c) => traj.state[sample][c] - bound(&self.state_bounds, c).1,
-            ConstraintKind::InputLower(c) => -traj.input[sample][c] + bound(&self.input_bounds, c).0,
-            ConstraintKind::InputUpper(c) => traj.input[sample][c] - bound(&self.input_bounds, c).1,
-            ConstraintKind::Singularity => -traj.margin[sample] + self.singularity_margin,
+            ConstraintKind::StateLower(c) => below(traj.state[sample][c], bound(&self.state_bounds, c).0),
+            ConstraintKind::StateUpper(c) => above(traj.state[sample][c], bound(&self.state_bounds, c).1),
+            ConstraintKind::InputLower(c) => below(traj.input[sample][c], bound(&self.input_bounds, c).0),
+            ConstraintKind::InputUpper(c) => above(traj.input[sample][c], bound(&self.input_bounds, c).1),
+            ConstraintKind::Singularity => below(traj.margin[sample], self.singularity_margin),
             ConstraintKind::CurveLength => match self.law {
-                TimingLaw::ConstantSpeed { speed } => T::cst(speed * self.horizon.duration) - traj.jets.curve_length,
+                TimingLaw::ConstantSpeed { speed } => below(traj.jets.curve_length, speed * self.horizon.duration),
                 TimingLaw::Uniform => T::cst(f64::NAN),
             },
         }
@@ -543,4 +541,16 @@ impl AnyProblem {
     pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
         with_problem!(self, |p| p.evaluate(points))
     }
+}
+
+/// The constraint `lower <= value` as `g <= 0`: `lower - value`, written `-value + lower` (a plain
+/// number: a dual constant would cost a subtraction of its zero derivatives, ~1800 rows per
+/// evaluation).
+fn below<T: Real>(value: T, lower: f64) -> T {
+    -value + lower
+}
+
+/// The constraint `value <= upper` as `g <= 0`: `value - upper`.
+fn above<T: Real>(value: T, upper: f64) -> T {
+    value - upper
 }
