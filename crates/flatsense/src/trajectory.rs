@@ -41,12 +41,9 @@ pub enum TrajectoryError {
 pub struct Trajectory<T, const N: usize, const K: usize, const NE: usize> {
     /// the horizon sampled
     pub horizon: Horizon,
-    /// flat jets `xi..xi^(r)` at every half-step sample
+    /// flat jets `xi..xi^(r)` at every half-step sample (the Brunovsky state and the flat input:
+    /// [`Trajectory::eta`], [`Trajectory::flat_input`])
     pub jets: Jets<T, K>,
-    /// Brunovsky state `eta`
-    pub eta: Vec<SVector<T, NE>>,
-    /// flat input `v = xi^(r)`
-    pub flat_input: Vec<SVector<T, K>>,
     /// extended state `q_e`
     pub extended_state: Vec<SVector<T, NE>>,
     /// extended input `u_e`
@@ -120,10 +117,9 @@ impl Sampler {
         flat_jets(&self.spline, points, &self.law, &self.horizon, self.order, &mut self.workspace, &mut out.jets)?;
         out.horizon = self.horizon;
         let n = self.horizon.samples();
-        for buf in [&mut out.flat_input, &mut out.extended_input, &mut out.input] {
+        for buf in [&mut out.extended_input, &mut out.input] {
             buf.clear();
         }
-        out.eta.clear();
         out.extended_state.clear();
         out.state.clear();
         out.margin.clear();
@@ -162,8 +158,6 @@ impl Sampler {
                 return Err(TrajectoryError::NonFinite { what: "state or input", sample: j, time });
             }
             out.state.push(qe.fixed_rows::<N>(0).into_owned());
-            out.eta.push(eta);
-            out.flat_input.push(v);
             out.extended_state.push(qe);
             out.extended_input.push(ue);
             out.input.push(u);
@@ -190,8 +184,6 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> Trajectory<T, N, 
         Self {
             horizon: Horizon::new(1.0, 1.0),
             jets: Jets::new(),
-            eta: Vec::new(),
-            flat_input: Vec::new(),
             extended_state: Vec::new(),
             extended_input: Vec::new(),
             state: Vec::new(),
@@ -199,6 +191,18 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> Trajectory<T, N, 
             margin: Vec::new(),
             left_limits: Vec::new(),
         }
+    }
+
+    /// The Brunovsky state `eta = (xi, xi', ..., xi^(r-1))` at sample `j` (blocks of `K`), from
+    /// the jets (right limits on a knot).
+    pub fn eta(&self, j: usize) -> SVector<T, NE> {
+        let jet = self.jets.at(j);
+        SVector::from_fn(|i, _| jet[i / K][i % K])
+    }
+
+    /// The flat input `v = xi^(r)` at sample `j` (the right limit on a knot).
+    pub fn flat_input(&self, j: usize) -> SVector<T, K> {
+        self.jets.at(j)[NE / K]
     }
 
     /// The physical input at sample `j` as the end of a step: the left limit on a knot.

@@ -101,7 +101,7 @@ where
         let from_zero = integrate_information(SMatrix::zeros(), steps, dt, &dense_pattern(NE), &[], |j, _| {
             (ab, eta_measurement(&info, &traj, j))
         });
-        let j0 = problem.model.eta_jacobian(&traj.eta[0]);
+        let j0 = problem.model.eta_jacobian(&traj.eta(0));
         let prior = j0.transpose() * info.extended_prior * j0;
         let from_prior = integrate_information(prior, steps, dt, &dense_pattern(NE), &[], |j, _| {
             (ab, eta_measurement(&info, &traj, j))
@@ -130,7 +130,7 @@ where
         }
         let y = series * bb;
         let last = traj.last();
-        let z = problem.model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+        let z = problem.model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
         let e = problem.model.decoupling(&traj.extended_state[last]).0;
         let d = problem.model.eta_jacobian_inverse(&traj.extended_state[last]);
         for (method, gain) in

@@ -49,7 +49,7 @@ where
         .sensor
         .position_information(&p)
         .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
-    Ok((position_jacobian(model, &traj.eta[j]), w))
+    Ok((position_jacobian(model, &traj.eta(j)), w))
 }
 
 /// `G^eta(t0, t_f)` (letter eq. 9) by Simpson's rule on the half-step grid, the transition being
@@ -147,12 +147,12 @@ where
 {
     let last = traj.last();
     let delta = -traj.horizon.time(last);
-    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let j0 = model.eta_jacobian(&traj.eta(0));
     let prior_eta = congruence(&j0, &info.extended_prior.map(T::cst));
     let mut phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
     if method != Method::AsFlBrunovsky {
         let y = lift::<T, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
-        let z = model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+        let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
         phi += match method {
             Method::AsFlCorrected => -(y * model.decoupling(&traj.extended_state[last]).0 * z),
             _ => y * z,
@@ -205,7 +205,7 @@ where
     let last = traj.last();
     let tf = traj.horizon.time(last);
     let h = traj.horizon.step;
-    let eta0 = traj.eta[0].map(|x| x.re);
+    let eta0 = traj.eta(0).map(|x| x.re);
     let jp = position_jacobian(model, &eta0);
     let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, traj.horizon.time(j) - tf);
     // W(p_j) with its gradient over the position, kept for the reverse sweep below
@@ -222,7 +222,7 @@ where
     }
 
     // the end-point maps: dual matrices, their values, and the Gramian in f64
-    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let j0 = model.eta_jacobian(&traj.eta(0));
     let j0_value = j0.map(|x| x.re);
     let prior_eta = congruence(&j0_value, &info.extended_prior);
     let delta = -tf;
@@ -231,7 +231,7 @@ where
         Method::AsFlBrunovsky => exp,
         _ => {
             let y = lift::<Grad<W>, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
-            let z = model.input_sensitivity(&traj.eta[last], &traj.flat_input[last]);
+            let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
             match method {
                 Method::AsFlCorrected => exp - y * model.decoupling(&traj.extended_state[last]).0 * z,
                 _ => exp + y * z,
@@ -341,7 +341,7 @@ pub fn eta_exact_gramian<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    let j0 = model.eta_jacobian(&traj.eta[0]);
+    let j0 = model.eta_jacobian(&traj.eta(0));
     let prior = congruence(&j0, &info.extended_prior);
     let mut failure = None;
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
@@ -355,7 +355,7 @@ where
                     let (em, gamma) = model.decoupling(&qe);
                     em * ue + gamma
                 },
-                &traj.eta[j],
+                &traj.eta(j),
             );
             let mut a = SMatrix::<f64, NE, NE>::zeros();
             for i in 0..NE - K {
