@@ -12,13 +12,15 @@ pub struct BlockMaxima<'a> {
     /// indices of `inner`'s constraints, a partition of them
     blocks: Vec<Vec<usize>>,
     values: Vec<f64>,
+    /// the largest entry of each block at the last evaluation
+    chosen: Vec<usize>,
 }
 
 impl<'a> BlockMaxima<'a> {
     /// `inner`'s constraints grouped by `blocks` (each a non-empty list of constraint indices).
     pub fn new(inner: &'a mut dyn Nlp, blocks: Vec<Vec<usize>>) -> Self {
         let m = inner.constraint_count();
-        Self { inner, blocks, values: vec![0.0; m] }
+        Self { inner, blocks, values: vec![0.0; m], chosen: Vec::new() }
     }
 }
 
@@ -55,18 +57,31 @@ impl Nlp for BlockMaxima<'_> {
         derivatives: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<f64, String> {
         let blocks = &self.blocks;
+        let chosen = &mut self.chosen;
         let f = match derivatives {
             Some((gradient, jacobian)) => {
                 let mut select = |values: &[f64], rows: &mut Vec<usize>| {
                     rows.clear();
                     rows.extend(blocks.iter().map(|block| largest(values, block)));
+                    chosen.clear();
+                    chosen.extend_from_slice(rows);
                 };
                 self.inner.evaluate_selected(x, &mut self.values, gradient, &mut select, jacobian)?
             }
-            None => self.inner.evaluate(x, &mut self.values, None)?,
+            None => {
+                let f = self.inner.evaluate(x, &mut self.values, None)?;
+                chosen.clear();
+                chosen.extend(blocks.iter().map(|block| largest(&self.values, block)));
+                f
+            }
         };
-        for (c, block) in constraints.iter_mut().zip(blocks) {
-            *c = self.values[largest(&self.values, block)];
+        if chosen.len() != blocks.len() {
+            // an `evaluate_selected` that did not call `select`
+            chosen.clear();
+            chosen.extend(blocks.iter().map(|block| largest(&self.values, block)));
+        }
+        for (c, &i) in constraints.iter_mut().zip(chosen.iter()) {
+            *c = self.values[i];
         }
         Ok(f)
     }
