@@ -146,18 +146,9 @@ where
     T: Real,
 {
     let last = traj.last();
-    let delta = -traj.horizon.time(last);
     let j0 = model.eta_jacobian(&traj.eta(0));
     let prior_eta = congruence(&j0, &info.extended_prior.map(T::cst));
-    let mut phi = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
-    if method != Method::AsFlBrunovsky {
-        let y = lift::<T, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
-        let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
-        phi += match method {
-            Method::AsFlCorrected => -(y * model.decoupling(&traj.extended_state[last]).0 * z),
-            _ => y * z,
-        };
-    }
+    let phi = transition(model, traj, method);
     let g_eta = congruence(&phi, &prior_eta) + quadrature;
     let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
     let g = congruence(&d, &g_eta).fixed_view::<N, N>(0, 0).into_owned();
@@ -165,6 +156,31 @@ where
         return Err(GramianError::NonFinite { method });
     }
     Ok(g)
+}
+
+/// `Phi_eta` of eq. (21) in the variant `method`, `delta = t0 - t_f`: `exp(A_b delta)` plus
+/// `Y Z` (`as-fl`), minus `Y E Z` (`as-fl-corrected`), or alone (`as-fl-brunovsky`).
+fn transition<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    traj: &Trajectory<T, N, K, NE>,
+    method: Method,
+) -> SMatrix<T, NE, NE>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let last = traj.last();
+    let delta = -traj.horizon.time(last);
+    let exp = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
+    if method == Method::AsFlBrunovsky {
+        return exp;
+    }
+    let y = lift::<T, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
+    let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
+    match method {
+        Method::AsFlCorrected => exp - y * model.decoupling(&traj.extended_state[last]).0 * z,
+        _ => exp + y * z,
+    }
 }
 
 /// Simpson weight of half-step sample `j` of `0..=last` with step `h`.
@@ -225,19 +241,7 @@ where
     let j0 = model.eta_jacobian(&traj.eta(0));
     let j0_value = j0.map(|x| x.re);
     let prior_eta = congruence(&j0_value, &info.extended_prior);
-    let delta = -tf;
-    let exp = lift::<Grad<W>, NE, NE>(&brunovsky_exp::<NE>(K, delta));
-    let phi = match method {
-        Method::AsFlBrunovsky => exp,
-        _ => {
-            let y = lift::<Grad<W>, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
-            let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
-            match method {
-                Method::AsFlCorrected => exp - y * model.decoupling(&traj.extended_state[last]).0 * z,
-                _ => exp + y * z,
-            }
-        }
-    };
+    let phi = transition(model, traj, method);
     let phi_value = phi.map(|x| x.re);
     let m = congruence(&phi_value, &prior_eta) + quadrature;
     let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
