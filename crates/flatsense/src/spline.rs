@@ -36,6 +36,19 @@ pub struct BSpline {
     degree: usize,
     count: usize,
     knots: Vec<f64>,
+    /// the piecewise form's map from control points to Taylor coefficients, per knot span of
+    /// positive length ([`BSpline::piecewise`]): computed once, the knots being fixed
+    spans: Vec<SpanBasis>,
+}
+
+/// One knot span `[a, b)` of the piecewise form: `c_m = (sum_j w[m][j] P_{first + j}) / m!` with
+/// `w[m][j]` the `m`-th derivative at `a` of basis function `first + j`.
+#[derive(Debug, Clone, PartialEq)]
+struct SpanBasis {
+    start: f64,
+    first: usize,
+    /// `weights[m * (degree + 1) + j]`
+    weights: Vec<f64>,
 }
 
 /// Work memory of the basis evaluation, allocated once per evaluator (no allocation per sample).
@@ -68,7 +81,16 @@ impl BSpline {
             knots.push(j as f64 / (interior + 1) as f64);
         }
         knots.extend(std::iter::repeat_n(1.0, degree + 1));
-        Ok(Self { degree, count, knots })
+        let mut spline = Self { degree, count, knots, spans: Vec::new() };
+        let mut ws = spline.workspace(degree);
+        for span in degree..count {
+            let start = spline.knots[span];
+            if spline.knots[span + 1] > start {
+                let first = spline.basis(start, degree, &mut ws);
+                spline.spans.push(SpanBasis { start, first, weights: ws.ders.clone() });
+            }
+        }
+        Ok(spline)
     }
 
     /// The degree `alpha`.
@@ -335,31 +357,27 @@ impl<T: Real, const K: usize> Default for Piecewise<T, K> {
 
 impl BSpline {
     /// Converts the curve with control points `points` to piecewise-polynomial form.
-    pub fn piecewise<T: Real, const K: usize>(
-        &self,
-        points: &[SVector<T, K>],
-        ws: &mut BasisWorkspace,
-        out: &mut Piecewise<T, K>,
-    ) {
-        let p = self.degree;
-        out.degree = p;
+    pub fn piecewise<T: Real, const K: usize>(&self, points: &[SVector<T, K>], out: &mut Piecewise<T, K>) {
+        debug_assert_eq!(points.len(), self.count);
+        let p1 = self.degree + 1;
+        out.degree = self.degree;
         out.breaks.clear();
         out.coeffs.clear();
-        let mut derivs = [SVector::<T, K>::zeros(); 16];
-        assert!(p < 16 && ws.max_order >= p, "workspace too small for the piecewise form");
-        for span in p..self.count {
-            let a = self.knots[span];
-            if self.knots[span + 1] <= a {
-                continue;
-            }
-            out.breaks.push(a);
-            self.evaluate(points, a, ws, &mut derivs[..=p]);
+        for span in &self.spans {
+            out.breaks.push(span.start);
+            // the operations of `evaluate` at the break, then the division by m!
             let mut fact = 1.0;
-            for (m, d) in derivs[..=p].iter().enumerate() {
+            for m in 0..p1 {
                 if m > 1 {
                     fact *= m as f64;
                 }
-                out.coeffs.push(*d * T::cst(1.0 / fact));
+                let mut acc = SVector::<T, K>::zeros();
+                for (j, &w) in span.weights[m * p1..(m + 1) * p1].iter().enumerate() {
+                    if w != 0.0 {
+                        acc += points[span.first + j] * T::cst(w);
+                    }
+                }
+                out.coeffs.push(acc * T::cst(1.0 / fact));
             }
         }
         out.breaks.push(self.knots[self.count]);
@@ -390,7 +408,7 @@ mod tests {
         let pts: Vec<Vector2<f64>> = (0..7).map(|i| Vector2::new(i as f64, ((i * i) % 5) as f64)).collect();
         let mut ws = b.workspace(4);
         let mut pp = Piecewise::new();
-        b.piecewise(&pts, &mut ws, &mut pp);
+        b.piecewise(&pts, &mut pp);
         for s in [0.0, 0.1, 0.25, 0.3, 0.5, 0.77, 0.999, 1.0, 1.2, -0.1] {
             let mut a = [Vector2::zeros(); 5];
             let mut c = [Vector2::zeros(); 5];

@@ -6,7 +6,8 @@
 
 use crate::Real;
 use crate::linalg::norm_squared;
-use crate::spline::{BSpline, BasisWorkspace, Piecewise};
+use crate::real::Grad;
+use crate::spline::{BSpline, Piecewise};
 use crate::taylor::{MAX_ORDER, Series, compose};
 
 /// Largest spline degree of the piecewise form.
@@ -83,17 +84,16 @@ pub enum TimingError {
     },
 }
 
-/// Work memory for [`flat_jets`], allocated once per evaluator.
-#[derive(Debug, Clone)]
+/// Work memory for [`flat_jets`] (the arc-length parameters), allocated once per evaluator.
+#[derive(Debug, Clone, Default)]
 pub struct JetWorkspace {
-    basis: BasisWorkspace,
     s: Vec<f64>,
 }
 
 impl JetWorkspace {
-    /// Workspace for jets up to `order` on `spline`.
-    pub fn new(spline: &BSpline, order: usize) -> Self {
-        Self { basis: spline.workspace((order + 1).max(spline.degree())), s: Vec::new() }
+    /// Empty work memory.
+    pub fn new() -> Self {
+        Self::default()
     }
 }
 
@@ -251,13 +251,9 @@ fn piece_arc_length<T: Real, const K: usize>(pp: &Piecewise<T, K>, k: usize, lo:
 
 /// Total length `integral_0^1 ||gamma'(s)|| ds` of the curve with control points `points` (m),
 /// by Gauss–Legendre quadrature split at the knots.
-pub fn curve_length<T: Real, const K: usize>(
-    spline: &BSpline,
-    points: &[SVector<T, K>],
-    basis: &mut BasisWorkspace,
-) -> T {
+pub fn curve_length<T: Real, const K: usize>(spline: &BSpline, points: &[SVector<T, K>]) -> T {
     let mut pp = Piecewise::new();
-    spline.piecewise(points, basis, &mut pp);
+    spline.piecewise(points, &mut pp);
     arc_length(&pp, 0.0, 1.0)
 }
 
@@ -295,7 +291,7 @@ pub fn flat_jets<T: Real, const K: usize>(
     // the buffers are taken out of `out` while its other fields are written (an early return
     // only costs their reallocation next time)
     let mut pieces = std::mem::take(&mut out.pieces);
-    spline.piecewise(points, &mut ws.basis, &mut pieces);
+    spline.piecewise(points, &mut pieces);
     let pp = &pieces;
     let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 2];
     out.curve_length = arc_length(pp, 0.0, 1.0);
@@ -333,7 +329,7 @@ pub fn flat_jets<T: Real, const K: usize>(
             values.clear();
             values.extend(points.iter().map(|p| p.map(|x| x.value())));
             let mut pp_values = std::mem::take(&mut out.value_pieces);
-            spline.piecewise(&values, &mut ws.basis, &mut pp_values);
+            spline.piecewise(&values, &mut pp_values);
             solve_arc_length_parameters(&pp_values, speed, horizon, &mut ws.s)?;
             out.value_points = values;
             out.value_pieces = pp_values;
@@ -373,6 +369,94 @@ pub fn flat_jets<T: Real, const K: usize>(
             }
         }
     }
+    out.pieces = pieces;
+    Ok(())
+}
+
+/// The derivative parts of uniform-law jets, kept between gradient passes
+/// ([`flat_jets_reusing`]).
+///
+/// Under [`TimingLaw::Uniform`] the curve parameter `s = t / T` does not depend on the control
+/// points, so every jet entry is a fixed linear combination of the control points (the piecewise
+/// form, the Taylor shift to the sample and the powers of `1 / T` are all linear with `f64`
+/// coefficients): its derivative part is the same combination of theirs, whatever their values.
+/// The planner seeds the free control points with unit vectors, and the quadrotor's pinned points
+/// are affine in the free thrust and thrust rate, so every gradient pass of a solve seeds the
+/// same derivative parts and only the first needs the dual-number jets.
+#[derive(Debug, Clone, Default)]
+pub struct JetTangents<const W: usize, const K: usize> {
+    /// derivative parts of the control points the kept jets came from (empty: nothing kept)
+    points: Vec<[SVector<f64, W>; K]>,
+    /// derivative parts of [`Jets::values`]
+    values: Vec<[SVector<f64, W>; K]>,
+    /// derivative parts of [`Jets::left_values`]
+    left_values: Vec<[SVector<f64, W>; K]>,
+    /// work memory of the `f64` jets
+    value_points: Vec<SVector<f64, K>>,
+    value_jets: Jets<f64, K>,
+}
+
+impl<const W: usize, const K: usize> JetTangents<W, K> {
+    /// Whether the next [`flat_jets_reusing`] with control points `points` reuses the kept
+    /// derivative parts.
+    pub fn reusable(&self, law: &TimingLaw, points: &[SVector<Grad<W>, K>]) -> bool {
+        matches!(law, TimingLaw::Uniform)
+            && self.points.len() == points.len()
+            && self.points.iter().zip(points).all(|(kept, p)| *kept == derivative_parts(p))
+    }
+}
+
+fn derivative_parts<const W: usize, const K: usize>(x: &SVector<Grad<W>, K>) -> [SVector<f64, W>; K] {
+    std::array::from_fn(|d| x[d].eps.0)
+}
+
+/// [`flat_jets`] for a gradient pass: under the uniform law, when the control points carry the
+/// derivative parts of the last call ([`JetTangents`]), the jets are evaluated in `f64` and
+/// given the kept derivative parts (the same numbers as the dual-number evaluation: the value
+/// parts are computed by the same operations, the derivative parts do not depend on the values;
+/// tested); otherwise the dual-number jets, whose derivative parts are kept for next time. The
+/// curve length, which is not linear in the control points, is always computed in dual numbers.
+#[allow(clippy::too_many_arguments)]
+pub fn flat_jets_reusing<const W: usize, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<Grad<W>, K>],
+    law: &TimingLaw,
+    horizon: &Horizon,
+    order: usize,
+    ws: &mut JetWorkspace,
+    kept: &mut JetTangents<W, K>,
+    out: &mut Jets<Grad<W>, K>,
+) -> Result<(), TimingError> {
+    if !kept.reusable(law, points) {
+        kept.points.clear();
+        flat_jets(spline, points, law, horizon, order, ws, out)?;
+        if matches!(law, TimingLaw::Uniform) {
+            kept.points.extend(points.iter().map(derivative_parts));
+            kept.values.clear();
+            kept.values.extend(out.values.iter().map(derivative_parts));
+            kept.left_values.clear();
+            kept.left_values.extend(out.left_values.iter().map(derivative_parts));
+        }
+        return Ok(());
+    }
+    kept.value_points.clear();
+    kept.value_points.extend(points.iter().map(|p| p.map(|x| x.re)));
+    flat_jets(spline, &kept.value_points, law, horizon, order, ws, &mut kept.value_jets)?;
+    let values = &kept.value_jets;
+    let attach = |x: &SVector<f64, K>, eps: &[SVector<f64, W>; K]| -> SVector<Grad<W>, K> {
+        SVector::from_fn(|d, _| Grad::from_parts(x[d], eps[d]))
+    };
+    out.order = values.order;
+    out.values.clear();
+    out.values.extend(values.values.iter().zip(&kept.values).map(|(x, eps)| attach(x, eps)));
+    out.s.clear();
+    out.s.extend(values.s.iter().map(|&s| Grad::from_re(s)));
+    out.left.clone_from(&values.left);
+    out.left_values.clear();
+    out.left_values.extend(values.left_values.iter().zip(&kept.left_values).map(|(x, eps)| attach(x, eps)));
+    let mut pieces = std::mem::take(&mut out.pieces);
+    spline.piecewise(points, &mut pieces);
+    out.curve_length = arc_length(&pieces, 0.0, 1.0);
     out.pieces = pieces;
     Ok(())
 }
@@ -522,7 +606,7 @@ mod tests {
         let spline = BSpline::new(2, 5).unwrap();
         let pts: Vec<Vector2<f64>> = [0.0, 1.0, 5.0, 6.0, 20.0].iter().map(|&x| Vector2::new(x, 2.0 * x)).collect();
         let horizon = Horizon::new(10.0, 0.1);
-        let mut ws = JetWorkspace::new(&spline, 3);
+        let mut ws = JetWorkspace::new();
         let mut jets = Jets::new();
         let speed = 1.5;
         flat_jets(&spline, &pts, &TimingLaw::ConstantSpeed { speed }, &horizon, 3, &mut ws, &mut jets).unwrap();
@@ -548,7 +632,7 @@ mod tests {
             .map(|&(x, y)| Vector2::new(x, y))
             .collect();
         let horizon = Horizon::new(8.0, 0.01);
-        let mut ws = JetWorkspace::new(&spline, 3);
+        let mut ws = JetWorkspace::new();
         let mut jets = Jets::new();
         flat_jets(&spline, &pts, &TimingLaw::ConstantSpeed { speed: 1.0 }, &horizon, 3, &mut ws, &mut jets).unwrap();
         let h = horizon.time(1);
@@ -559,5 +643,59 @@ mod tests {
                 assert_relative_eq!(jets.at(j)[m + 1], fd, epsilon = 2e-4, max_relative = 2e-4);
             }
         }
+    }
+    /// Dual control points with values `values(i, d)` and derivative parts `tangent(i, d)`.
+    fn dual_points(
+        count: usize,
+        values: impl Fn(usize, usize) -> f64,
+        tangent: impl Fn(usize, usize) -> SVector<f64, 6>,
+    ) -> Vec<SVector<Grad<6>, 2>> {
+        (0..count).map(|i| SVector::from_fn(|d, _| Grad::from_parts(values(i, d), tangent(i, d)))).collect()
+    }
+
+    fn assert_same_jets(a: &Jets<Grad<6>, 2>, b: &Jets<Grad<6>, 2>) {
+        let same = |x: &Grad<6>, y: &Grad<6>| x.re == y.re && x.eps.0 == y.eps.0;
+        assert_eq!(a.order, b.order);
+        assert_eq!(a.values.len(), b.values.len());
+        assert!(a.values.iter().zip(&b.values).all(|(x, y)| (0..2).all(|d| same(&x[d], &y[d]))));
+        assert_eq!(a.left, b.left);
+        assert_eq!(a.left_values.len(), b.left_values.len());
+        assert!(a.left_values.iter().zip(&b.left_values).all(|(x, y)| (0..2).all(|d| same(&x[d], &y[d]))));
+        assert!(a.s.iter().zip(&b.s).all(|(x, y)| same(x, y)) && a.s.len() == b.s.len());
+        assert!(same(&a.curve_length, &b.curve_length));
+    }
+
+    #[test]
+    fn reused_uniform_law_tangents_are_those_of_the_dual_jets() {
+        // degree 4, 8 points, the quadrotor's jets up to order 4; knots on samples (T = 10 s,
+        // dT = 0.1 s, knots at s = 1/4, 1/2, 3/4)
+        let spline = BSpline::new(4, 8).unwrap();
+        let horizon = Horizon::new(10.0, 0.1);
+        let law = TimingLaw::Uniform;
+        let tangent = |i: usize, d: usize| SVector::<f64, 6>::from_fn(|k, _| ((i * 7 + d * 3 + k) % 5) as f64 - 1.5);
+        let first = dual_points(8, |i, d| (i as f64).sin() * 3.0 + d as f64, tangent);
+        let second = dual_points(8, |i, d| (i as f64 * 1.3).cos() * 5.0 - d as f64, tangent);
+        let mut ws = JetWorkspace::new();
+        let mut kept = JetTangents::<6, 2>::default();
+        let (mut reused, mut fresh) = (Jets::new(), Jets::new());
+        assert!(!kept.reusable(&law, &first));
+        flat_jets_reusing(&spline, &first, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets(&spline, &first, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
+        assert_same_jets(&reused, &fresh);
+        // same derivative parts, other values: the f64 jets with the kept derivative parts
+        assert!(kept.reusable(&law, &second));
+        flat_jets_reusing(&spline, &second, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets(&spline, &second, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
+        assert!(!reused.left.is_empty(), "the knots must fall on samples for this test");
+        assert_same_jets(&reused, &fresh);
+        // other derivative parts: computed afresh
+        let third = dual_points(8, |i, d| (i + d) as f64, |i, d| tangent(i, d) * 2.0);
+        assert!(!kept.reusable(&law, &third));
+        flat_jets_reusing(&spline, &third, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets(&spline, &third, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
+        assert_same_jets(&reused, &fresh);
+        // the constant-speed law's jets depend on the values: never reused
+        let speed = TimingLaw::ConstantSpeed { speed: 1.0 };
+        assert!(!kept.reusable(&speed, &third));
     }
 }

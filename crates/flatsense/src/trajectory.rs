@@ -3,8 +3,9 @@
 
 use crate::Real;
 use crate::model::FlatSystem;
+use crate::real::Grad;
 use crate::spline::BSpline;
-use crate::timing::{Horizon, JetWorkspace, Jets, TimingError, TimingLaw, flat_jets};
+use crate::timing::{Horizon, JetTangents, JetWorkspace, Jets, TimingError, TimingLaw, flat_jets, flat_jets_reusing};
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -73,7 +74,7 @@ impl Sampler {
     /// A sampler for curves of `spline`, timed by `law` over `horizon`, with jets up to `order`
     /// (the model's relative degree).
     pub fn new(spline: BSpline, law: TimingLaw, horizon: Horizon, order: usize) -> Self {
-        let workspace = JetWorkspace::new(&spline, order);
+        let workspace = JetWorkspace::new();
         Self { spline, law, horizon, workspace, order }
     }
 
@@ -115,6 +116,36 @@ impl Sampler {
         T: Real,
     {
         flat_jets(&self.spline, points, &self.law, &self.horizon, self.order, &mut self.workspace, &mut out.jets)?;
+        self.states_and_inputs(model, out)
+    }
+
+    /// [`Self::sample`] for a gradient pass, reusing the jets' derivative parts of the pass
+    /// before when they cannot have changed ([`flat_jets_reusing`]): the same trajectory.
+    pub fn sample_reusing<M, const W: usize, const N: usize, const K: usize, const NE: usize>(
+        &mut self,
+        model: &M,
+        points: &[SVector<Grad<W>, K>],
+        kept: &mut JetTangents<W, K>,
+        out: &mut Trajectory<Grad<W>, N, K, NE>,
+    ) -> Result<(), TrajectoryError>
+    where
+        M: FlatSystem<N, K, NE>,
+    {
+        let (spline, law, horizon) = (&self.spline, &self.law, &self.horizon);
+        flat_jets_reusing(spline, points, law, horizon, self.order, &mut self.workspace, kept, &mut out.jets)?;
+        self.states_and_inputs(model, out)
+    }
+
+    /// States, inputs and margins from the jets in `out`.
+    fn states_and_inputs<M, T, const N: usize, const K: usize, const NE: usize>(
+        &self,
+        model: &M,
+        out: &mut Trajectory<T, N, K, NE>,
+    ) -> Result<(), TrajectoryError>
+    where
+        M: FlatSystem<N, K, NE>,
+        T: Real,
+    {
         out.horizon = self.horizon;
         let n = self.horizon.samples();
         for buf in [&mut out.extended_input, &mut out.input] {

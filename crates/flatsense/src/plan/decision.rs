@@ -180,8 +180,7 @@ impl<const K: usize> Decision<K> {
             out.push(SVector::<T, K>::from_fn(|d, _| chunk[d]));
         }
         if let Pinning::ScaledRay { start, length, spline, .. } = &self.pinning {
-            let mut ws = spline.workspace(spline.degree());
-            let shape = curve_length(spline, out, &mut ws);
+            let shape = curve_length(spline, out);
             let scale = T::cst(*length) / shape;
             let p1 = start.map(T::cst);
             for p in out.iter_mut().skip(1) {

@@ -11,6 +11,7 @@ use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
 use crate::problem::{ConstraintKind, Problem};
 use crate::real::{Grad, derivative_of, unit};
+use crate::timing::JetTangents;
 use crate::trajectory::{Sampler, Trajectory};
 use nalgebra::SVector;
 use std::any::Any;
@@ -49,6 +50,8 @@ struct PassBuffer<const W: usize, const N: usize, const K: usize, const NE: usiz
     x: Vec<Grad<W>>,
     points: Vec<SVector<Grad<W>, K>>,
     trajectory: Trajectory<Grad<W>, N, K, NE>,
+    /// the jets' derivative parts, reused while the seeds do not change
+    kept: JetTangents<W, K>,
 }
 
 impl<const N: usize, const K: usize, const NE: usize> PassBuffers<N, K, NE> {
@@ -190,7 +193,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         buf.x.clear();
         buf.x.extend(x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))));
         self.decision.control_points(self.problem, &buf.x, &mut buf.points);
-        self.sampler.sample(&self.problem.model, &buf.points, &mut buf.trajectory)?;
+        self.sampler.sample_reusing(&self.problem.model, &buf.points, &mut buf.kept, &mut buf.trajectory)?;
         let (s, d) = self.problem.objective_gradient(self.method, &buf.trajectory, &mut self.adjoint)?;
         let seeded = W.min(n - offset);
         gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
