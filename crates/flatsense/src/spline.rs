@@ -160,10 +160,19 @@ impl BSpline {
     /// If `order` exceeds the workspace's `max_order` or the workspace belongs to another degree
     /// (a programming error, not an input error).
     pub fn basis(&self, s: f64, order: usize, ws: &mut BasisWorkspace) -> usize {
+        self.basis_in_span(s, self.span(s), order, ws)
+    }
+
+    /// [`BSpline::basis`] with the polynomials of knot span `i` (`degree <= i < L`, a span of
+    /// positive length): at a knot, span `i - 1` gives the left limits. Returns `i - degree`.
+    ///
+    /// # Panics
+    /// As [`BSpline::basis`], and for a span index out of range.
+    pub fn basis_in_span(&self, s: f64, i: usize, order: usize, ws: &mut BasisWorkspace) -> usize {
         assert!(order <= ws.max_order && ws.degree == self.degree, "workspace too small");
+        assert!(i >= self.degree && i < self.count, "span {i} out of range");
         let p = self.degree;
         let p1 = p + 1;
-        let i = self.span(s);
         let u = &self.knots;
         ws.ndu[0] = 1.0;
         for j in 1..=p {
@@ -393,6 +402,14 @@ impl BasisWorkspace {
             return 0.0;
         }
         self.ders[k * p1 + index - self.first]
+    }
+
+    /// The `k`-th derivatives of the `degree + 1` basis functions that do not vanish at the point
+    /// of the last [`BSpline::basis`] call (from its returned index on); `k` at most its order.
+    pub fn derivatives(&self, k: usize) -> &[f64] {
+        assert!(k <= self.order, "derivative order {k} above the evaluated {}", self.order);
+        let p1 = self.degree + 1;
+        &self.ders[k * p1..(k + 1) * p1]
     }
 }
 

@@ -43,14 +43,25 @@ fn compare<M, const N: usize, const K: usize, const NE: usize>(
             let (s_reverse, g_reverse) = problem.objective_gradient(method, &traj, &mut work).unwrap();
             let scale = g_forward.norm();
             assert!(scale > 0.0 && scale.is_finite(), "{name} {method}: degenerate gradient {g_forward}");
+            // the two computations round differently (the adjoint integrates in f64, the forward
+            // pass in dual numbers): the mu-norm, dominated by the small eigenvalues, and its
+            // gradient carry about eps * cond(G) of relative rounding (cond ~1e7-1e8 on the
+            // quadrotor's random paths)
+            let eigenvalues = nalgebra::DMatrix::from_fn(N, N, |i, k| forward[(i, k)].re).symmetric_eigenvalues();
+            let condition = (eigenvalues.max() / eigenvalues.min()).max(1.0);
             let error = (g_reverse - g_forward).norm() / scale;
             assert!(
-                error < 1e-9,
+                error < 1e-9_f64.max(10.0 * f64::EPSILON * condition),
                 "{name} {method} path {index}: reverse gradient {g_reverse} differs from forward {g_forward} \
                  (relative {error:.2e})"
             );
             let value_error = (s_reverse.mu_norm - s_forward.mu_norm).abs() / s_forward.mu_norm;
-            assert!(value_error < 1e-12, "{name} {method}: mu-norm {} vs {}", s_reverse.mu_norm, s_forward.mu_norm);
+            assert!(
+                value_error < 1e-12_f64.max(10.0 * f64::EPSILON * condition),
+                "{name} {method}: mu-norm {} vs {} (cond(G) = {condition:.2e})",
+                s_reverse.mu_norm,
+                s_forward.mu_norm
+            );
             worst = worst.max(error);
         }
     }
