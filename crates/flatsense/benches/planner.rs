@@ -1,6 +1,6 @@
 //! Planner bench (issue 3, "Benches"): for each case and method, plans from the 20 seeded random
 //! feasible starts `InitialGuess::Random { seed: 1, index: 0..20 }` once each and prints a table
-//! of the median and max solve time, the median number of objective evaluations, the median
+//! of the median and max solve time, the median and total numbers of objective evaluations, the median
 //! objective and `lambda_min_as`, the share of starts whose plan has a larger `lambda_min_as` than
 //! its random start, and the status counts; then, per case, the ratio of the median solve time of
 //! `as` to that of each AS-FL variant (the letter claims AS-FL is faster). Everything but the
@@ -31,6 +31,7 @@ struct Row {
     median_seconds: f64,
     max_seconds: f64,
     median_evaluations: f64,
+    total_evaluations: usize,
     median_objective: f64,
     median_lambda_min_as: f64,
     improved: usize,
@@ -70,6 +71,7 @@ fn run(problem: &AnyProblem, method: Method, starts: u64) -> Result<Row, Box<dyn
         median_seconds: median(&seconds),
         max_seconds: seconds.iter().copied().fold(f64::NAN, f64::max),
         median_evaluations: median(&evaluations),
+        total_evaluations: evaluations.iter().sum::<f64>() as usize,
         median_objective: median(&objective),
         median_lambda_min_as: median(&lambda_min_as),
         improved,
@@ -93,20 +95,21 @@ fn main() -> Result<(), Box<dyn Error>> {
         let problem = AnyProblem::from_scenario(&Scenario::load(name)?)?;
         println!();
         println!(
-            "{name:<10} {:>16} {:>10} {:>10} {:>12} {:>12} {:>14} {:>9}  statuses",
-            "method", "median ms", "max ms", "median evals", "median obj", "median lmin_as", "improved"
+            "{name:<10} {:>16} {:>10} {:>10} {:>12} {:>11} {:>12} {:>14} {:>9}  statuses",
+            "method", "median ms", "max ms", "median evals", "total evals", "median obj", "median lmin_as", "improved"
         );
         let mut rows = Vec::new();
         for method in Method::ALL.into_iter().filter(|m| keep(m.name(), &method_names)) {
             let row = run(&problem, method, starts)?;
             let statuses: Vec<String> = row.statuses.iter().map(|(s, c)| format!("{s} {c}")).collect();
             println!(
-                "{:<10} {:>16} {:>10.1} {:>10.1} {:>12.1} {:>12.4} {:>14.4} {:>5}/{starts:<3}  {}",
+                "{:<10} {:>16} {:>10.1} {:>10.1} {:>12.1} {:>11} {:>12.4} {:>14.4} {:>5}/{starts:<3}  {}",
                 "",
                 row.method.name(),
                 row.median_seconds * 1e3,
                 row.max_seconds * 1e3,
                 row.median_evaluations,
+                row.total_evaluations,
                 row.median_objective,
                 row.median_lambda_min_as,
                 row.improved,

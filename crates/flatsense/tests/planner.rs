@@ -24,6 +24,23 @@ const CONSTRAINT_TOLERANCE: f64 = 1e-6;
 /// The tolerance on `q(t0) - q0` (state units, angles wrapped).
 const START_TOLERANCE: f64 = 1e-9;
 
+/// `cond(G)` of `method`'s Gramian along the plan of `outcome`.
+fn gramian_condition<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    method: Method,
+    outcome: &PlanOutcome,
+) -> f64
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let points = problem.control_points(&outcome.control_points).expect("the plan's control points");
+    let mut traj = flatsense::trajectory::Trajectory::new();
+    problem.sampler().sample(&problem.model, &points, &mut traj).expect("the plan samples");
+    let g = problem.gramian(method, &traj).expect("the plan's Gramian");
+    let eigenvalues = nalgebra::DMatrix::from_fn(N, N, |i, k| g[(i, k)]).symmetric_eigenvalues();
+    eigenvalues.max() / eigenvalues.min()
+}
+
 /// Plans `method` on `problem` from the random feasible start `(seed, index)` and checks the
 /// outcome against the start; returns the outcome and `lambda_min` of the start's exact Gramian.
 fn plan_from_random_start<M, const N: usize, const K: usize, const NE: usize>(
@@ -90,13 +107,17 @@ where
         e.worst_constraint
     );
     let own = &e.methods[&method];
+    // the solver's values come from the gradient pass, `evaluate`'s from the f64 pass: the same
+    // formulas rounded differently, which the mu-norm and lambda_min amplify by up to cond(G)
+    // (~1e8 at some quadrotor optima)
+    let tolerance = 1e-9_f64.max(10.0 * f64::EPSILON * gramian_condition(problem, method, &outcome));
     assert!(
-        (own.mu_norm - outcome.objective).abs() <= 1e-9 * outcome.objective,
-        "{label}: objective {} but evaluate gives {}",
+        (own.mu_norm - outcome.objective).abs() <= tolerance * outcome.objective,
+        "{label}: objective {} but evaluate gives {} (tolerance {tolerance:.1e})",
         outcome.objective,
         own.mu_norm
     );
-    assert!((own.lambda_min - outcome.lambda_min).abs() <= 1e-9 * own.lambda_min.abs());
+    assert!((own.lambda_min - outcome.lambda_min).abs() <= tolerance * own.lambda_min.abs());
     let exact = e.methods[&Method::As].lambda_min;
     assert!((exact - outcome.lambda_min_as).abs() <= 1e-9 * exact.abs(), "{label}: lambda_min_as");
 

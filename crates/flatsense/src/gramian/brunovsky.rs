@@ -67,11 +67,21 @@ where
     let tf = traj.horizon.time(last);
     let h = traj.horizon.step;
     let mut g = SMatrix::<T, NE, NE>::zeros();
+    let mut flat = true;
     for j in 0..=last {
         let weight = simpson_weight(j, last, h);
         let (jp, w) = eta_measurement_information(model, info, traj, j)?;
-        let l = measurement_factor::<T, K, NE>(&jp, traj.horizon.time(j) - tf);
-        g += congruence(&l, &w) * T::cst(weight);
+        if j == 0 {
+            flat = is_flat_position::<K, NE>(&jp.map(|x| x.value()));
+        }
+        if flat {
+            add_kronecker(&mut g, &powers::<NE>(traj.horizon.time(j) - tf, K), &w, weight);
+        } else {
+            g += congruence(&measurement_factor::<T, K, NE>(&jp, traj.horizon.time(j) - tf), &w) * T::cst(weight);
+        }
+    }
+    if flat {
+        g.fill_lower_triangle_with_upper_triangle();
     }
     Ok(g)
 }
@@ -224,6 +234,7 @@ where
     let eta0 = traj.eta(0).map(|x| x.re);
     let jp = position_jacobian(model, &eta0);
     let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, traj.horizon.time(j) - tf);
+    let flat_position = is_flat_position::<K, NE>(&jp);
     // W(p_j) with its gradient over the position, kept for the reverse sweep below
     measurement.clear();
     let mut quadrature = SMatrix::<f64, NE, NE>::zeros();
@@ -233,8 +244,17 @@ where
             .sensor
             .position_information(&p)
             .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
-        quadrature += congruence(&factor(j), &w.map(|x| x.re)) * simpson_weight(j, last, h);
+        let weight = simpson_weight(j, last, h);
+        if flat_position {
+            add_kronecker(&mut quadrature, &powers::<NE>(traj.horizon.time(j) - tf, K), &w.map(|x| x.re), weight);
+        } else {
+            quadrature += congruence(&factor(j), &w.map(|x| x.re)) * weight;
+        }
         measurement.push(w);
+    }
+    if flat_position {
+        // only the upper triangle was accumulated
+        quadrature.fill_lower_triangle_with_upper_triangle();
     }
 
     // the end-point maps: dual matrices, their values, and the Gramian in f64
@@ -269,8 +289,12 @@ where
     contract(&(info.extended_prior * j0_value * (phi_value * s_eta * phi_value.transpose())), &j0);
 
     for (j, w) in measurement.iter().enumerate() {
-        let l = factor(j);
-        let weights = l * s_eta * l.transpose() * simpson_weight(j, last, h);
+        let weights = if flat_position {
+            kronecker_weights(&s_eta, &powers::<NE>(traj.horizon.time(j) - tf, K)) * simpson_weight(j, last, h)
+        } else {
+            let l = factor(j);
+            l * s_eta * l.transpose() * simpson_weight(j, last, h)
+        };
         let mut dp = SVector::<f64, 2>::zeros();
         for (c, x) in weights.iter().zip(w.iter()) {
             dp += derivative_of(x) * *c;
@@ -278,6 +302,66 @@ where
         gradient += derivative_of(&traj.state[j][0]) * dp[0] + derivative_of(&traj.state[j][1]) * dp[1];
     }
     Ok((spectrum, gradient))
+}
+
+/// `c_b = s^b / b!`, `b < NE / k`: for a position that is the flat output (`H_eta = [I 0 ...]`,
+/// both shipped robots), `L = H_eta exp(A_b s) = c^T (x) I_2` (Kronecker product), so that
+/// `L^T W L = (c c^T) (x) W` ([`add_kronecker`]) and `L S L^T = sum_(b,d) c_b c_d S_bd`
+/// ([`kronecker_weights`]): a few times fewer multiply-adds than the products of the general
+/// `2 x NE` factor, ~400 samples per gradient pass. (Entries `b >= NE / k` stay zero.)
+fn powers<const NE: usize>(s: f64, k: usize) -> [f64; NE] {
+    let mut c = [0.0; NE];
+    let mut value = 1.0;
+    for (b, entry) in c.iter_mut().enumerate().take(NE / k) {
+        if b > 0 {
+            value *= s / b as f64;
+        }
+        *entry = value;
+    }
+    c
+}
+
+/// Whether the position Jacobian `H_eta` is `[I_2 0 ...]` (the position is the flat output).
+fn is_flat_position<const K: usize, const NE: usize>(jp: &SMatrix<f64, 2, NE>) -> bool {
+    K == 2 && *jp == SMatrix::<f64, 2, NE>::from_fn(|r, c| if r == c { 1.0 } else { 0.0 })
+}
+
+/// Adds `weight (c c^T) (x) W` to the upper triangle of `g` (`2 x 2` blocks; the value path and
+/// the gradient path share it, so that both see the same numbers).
+fn add_kronecker<T: Real, const NE: usize>(
+    g: &mut SMatrix<T, NE, NE>,
+    c: &[f64; NE],
+    w: &SMatrix<T, 2, 2>,
+    weight: f64,
+) {
+    let r = NE / 2;
+    for b in 0..r {
+        for d in b..r {
+            let cc = weight * c[b] * c[d];
+            g[(2 * b, 2 * d)] += w[(0, 0)] * cc;
+            g[(2 * b, 2 * d + 1)] += w[(0, 1)] * cc;
+            g[(2 * b + 1, 2 * d + 1)] += w[(1, 1)] * cc;
+            if d > b {
+                g[(2 * b + 1, 2 * d)] += w[(1, 0)] * cc;
+            }
+        }
+    }
+}
+
+/// `sum_(b,d) c_b c_d S_bd` over the `2 x 2` blocks of a symmetric `S`.
+fn kronecker_weights<const NE: usize>(s: &SMatrix<f64, NE, NE>, c: &[f64; NE]) -> SMatrix<f64, 2, 2> {
+    let r = NE / 2;
+    let mut out = SMatrix::<f64, 2, 2>::zeros();
+    for b in 0..r {
+        for d in 0..r {
+            let cc = c[b] * c[d];
+            out[(0, 0)] += cc * s[(2 * b, 2 * d)];
+            out[(0, 1)] += cc * s[(2 * b, 2 * d + 1)];
+            out[(1, 1)] += cc * s[(2 * b + 1, 2 * d + 1)];
+        }
+    }
+    out[(1, 0)] = out[(0, 1)];
+    out
 }
 
 /// Whether `model`'s position is linear in `eta` (zero second derivatives at two generic points,
