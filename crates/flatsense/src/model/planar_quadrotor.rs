@@ -83,9 +83,10 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         (e, gamma)
     }
 
-    /// `u_e = E^-1 (v - Gamma)` in closed form: `det E = f / (m^2 J)`, so
-    /// `f'' = m (-sin w_0 + cos w_1)` and `tau = -(m J / f) (cos w_0 + sin w_1)` with
-    /// `w = v - Gamma` (`None` at `f = 0`). A third of the generic solve's work in dual numbers.
+    /// `u_e = E^-1 (v - Gamma)` in closed form: with the snap `v` rotated into the body frame,
+    /// `f'' = m (cos v_1 - sin v_0) + f omega^2` and `tau = -J (m (cos v_0 + sin v_1) +
+    /// 2 f' omega) / f` (`None` at `f = 0`); the same as solving with `E` and `Gamma` (round-trip
+    /// test) at a fraction of the dual-number operations.
     fn extended_input<T: Real>(&self, qe: &SVector<T, 8>, v: &SVector<T, 2>) -> Option<SVector<T, 2>> {
         let (s, c) = qe[4].sin_cos();
         let (omega, f, fd) = (qe[5], qe[6], qe[7]);
@@ -93,11 +94,11 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         if !f_value.is_finite() || f_value.abs() < 1e-300 {
             return None;
         }
-        let inv_m = 1.0 / self.mass;
-        let w0 = v[0] - (fd * -2.0 * omega * c + f * omega * omega * s) * inv_m;
-        let w1 = v[1] - (fd * -2.0 * omega * s - f * omega * omega * c) * inv_m;
-        let fdd = (c * w1 - s * w0) * self.mass;
-        let tau = -(c * w0 + s * w1) * (self.mass * self.inertia) / f;
+        // the snap rotated into the body frame: c v1 - s v0 = (f'' - f omega^2) / m and
+        // c v0 + s v1 = -(2 f' omega + f omega') / m (differentiate the acceleration
+        // (-f s, f c) / m - g e_y twice)
+        let fdd = (c * v[1] - s * v[0]) * self.mass + f * omega * omega;
+        let tau = -((c * v[0] + s * v[1]) * self.mass + fd * omega * 2.0) * self.inertia / f;
         Some(SVector::from([fdd, tau]))
     }
 
