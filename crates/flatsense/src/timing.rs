@@ -455,6 +455,8 @@ pub fn flat_jets<T: Real, const K: usize>(
 pub struct JetTangents<const W: usize, const K: usize> {
     /// derivative parts of the control points the kept jets came from (empty: nothing kept)
     points: Vec<[SVector<f64, W>; K]>,
+    /// `(samples, order)` of the kept jets
+    shape: (usize, usize),
     /// derivative parts of [`Jets::values`]
     values: Vec<[SVector<f64, W>; K]>,
     /// derivative parts of [`Jets::left_values`]
@@ -465,10 +467,11 @@ pub struct JetTangents<const W: usize, const K: usize> {
 }
 
 impl<const W: usize, const K: usize> JetTangents<W, K> {
-    /// Whether the next [`flat_jets_reusing`] with control points `points` reuses the kept
-    /// derivative parts.
-    pub fn reusable(&self, law: &TimingLaw, points: &[SVector<Grad<W>, K>]) -> bool {
+    /// Whether the next [`flat_jets_reusing`] with control points `points` (jets up to `order`
+    /// on the samples of `horizon`) reuses the kept derivative parts.
+    pub fn reusable(&self, law: &TimingLaw, horizon: &Horizon, order: usize, points: &[SVector<Grad<W>, K>]) -> bool {
         matches!(law, TimingLaw::Uniform)
+            && self.shape == (horizon.samples(), order)
             && self.points.len() == points.len()
             && self.points.iter().zip(points).all(|(kept, p)| *kept == derivative_parts(p))
     }
@@ -495,10 +498,11 @@ pub fn flat_jets_reusing<const W: usize, const K: usize>(
     kept: &mut JetTangents<W, K>,
     out: &mut Jets<Grad<W>, K>,
 ) -> Result<(), TimingError> {
-    if !kept.reusable(law, points) {
+    if !kept.reusable(law, horizon, order, points) {
         kept.points.clear();
         flat_jets(spline, points, law, horizon, order, ws, out)?;
         if matches!(law, TimingLaw::Uniform) {
+            kept.shape = (horizon.samples(), order);
             kept.points.extend(points.iter().map(derivative_parts));
             kept.values.clear();
             kept.values.extend(out.values.iter().map(derivative_parts));
@@ -746,24 +750,27 @@ mod tests {
         let mut ws = JetWorkspace::new();
         let mut kept = JetTangents::<6, 2>::default();
         let (mut reused, mut fresh) = (Jets::new(), Jets::new());
-        assert!(!kept.reusable(&law, &first));
+        assert!(!kept.reusable(&law, &horizon, 4, &first));
         flat_jets_reusing(&spline, &first, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
         flat_jets(&spline, &first, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert_same_jets(&reused, &fresh);
         // same derivative parts, other values: the f64 jets with the kept derivative parts
-        assert!(kept.reusable(&law, &second));
+        assert!(kept.reusable(&law, &horizon, 4, &second));
+        // another horizon or order: computed afresh
+        assert!(!kept.reusable(&law, &Horizon::new(5.0, 0.1), 4, &second));
+        assert!(!kept.reusable(&law, &horizon, 3, &second));
         flat_jets_reusing(&spline, &second, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
         flat_jets(&spline, &second, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert!(!reused.left.is_empty(), "the knots must fall on samples for this test");
         assert_same_jets(&reused, &fresh);
         // other derivative parts: computed afresh
         let third = dual_points(8, |i, d| (i + d) as f64, |i, d| tangent(i, d) * 2.0);
-        assert!(!kept.reusable(&law, &third));
+        assert!(!kept.reusable(&law, &horizon, 4, &third));
         flat_jets_reusing(&spline, &third, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
         flat_jets(&spline, &third, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert_same_jets(&reused, &fresh);
         // the constant-speed law's jets depend on the values: never reused
         let speed = TimingLaw::ConstantSpeed { speed: 1.0 };
-        assert!(!kept.reusable(&speed, &third));
+        assert!(!kept.reusable(&speed, &horizon, 4, &third));
     }
 }
