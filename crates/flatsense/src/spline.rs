@@ -251,16 +251,23 @@ impl BSpline {
         let first = self.basis(s, order, ws);
         let p1 = self.degree + 1;
         for (k, o) in out.iter_mut().enumerate() {
-            let mut acc = SVector::<T, K>::zeros();
-            for j in 0..p1 {
-                let w = ws.ders[k * p1 + j];
-                if w != 0.0 {
-                    acc += points[first + j] * T::cst(w);
-                }
-            }
-            *o = acc;
+            *o = combine(points, first, &ws.ders[k * p1..(k + 1) * p1]);
         }
     }
+}
+
+/// `sum_j weights[j] P_(first + j)`, skipping zero weights; products with plain numbers (a dual
+/// constant would run the product rule's zero term).
+pub fn combine<T: Real, const K: usize>(points: &[SVector<T, K>], first: usize, weights: &[f64]) -> SVector<T, K> {
+    let mut acc = SVector::<T, K>::zeros();
+    for (point, &w) in points[first..first + weights.len()].iter().zip(weights) {
+        if w != 0.0 {
+            for d in 0..K {
+                acc[d] += point[d] * w;
+            }
+        }
+    }
+    acc
 }
 
 /// The curve in piecewise-polynomial form: per knot span `[a_k, a_{k+1})` the Taylor coefficients
@@ -380,12 +387,7 @@ impl BSpline {
                 if m > 1 {
                     fact *= m as f64;
                 }
-                let mut acc = SVector::<T, K>::zeros();
-                for (j, &w) in span.weights[m * p1..(m + 1) * p1].iter().enumerate() {
-                    if w != 0.0 {
-                        acc += points[span.first + j] * T::cst(w);
-                    }
-                }
+                let acc = combine(points, span.first, &span.weights[m * p1..(m + 1) * p1]);
                 out.coeffs.push(acc * T::cst(1.0 / fact));
             }
         }

@@ -7,7 +7,7 @@
 use crate::Real;
 use crate::linalg::norm_squared;
 use crate::real::Grad;
-use crate::spline::{BSpline, Piecewise};
+use crate::spline::{BSpline, Piecewise, combine};
 use crate::taylor::{MAX_ORDER, Series, compose};
 
 /// Largest spline degree of the piecewise form.
@@ -158,14 +158,7 @@ fn apply_map<T: Real, const K: usize>(
 ) {
     let p1 = weights.len() / out.len();
     for (o, w) in out.iter_mut().zip(weights.chunks_exact(p1)) {
-        let mut acc = SVector::<T, K>::zeros();
-        for (point, &wi) in points[first..first + p1].iter().zip(w) {
-            // products with plain numbers: a dual constant would run the product rule's zero term
-            for d in 0..K {
-                acc[d] += point[d] * wi;
-            }
-        }
-        *o = acc;
+        *o = combine(points, first, w);
     }
 }
 

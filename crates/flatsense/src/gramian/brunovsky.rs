@@ -43,13 +43,18 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
+    Ok((position_jacobian(model, &traj.eta(j)), position_information_at(info, traj, j)?))
+}
+
+/// `W(p)` of the range sensor at the position of half-step sample `j`.
+fn position_information_at<T: Real, const N: usize, const K: usize, const NE: usize>(
+    info: &Information<N, NE>,
+    traj: &Trajectory<T, N, K, NE>,
+    j: usize,
+) -> Result<SMatrix<T, 2, 2>, GramianError> {
     let q = &traj.state[j];
     let p = SVector::<T, 2>::new(q[0], q[1]);
-    let w = info
-        .sensor
-        .position_information(&p)
-        .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
-    Ok((position_jacobian(model, &traj.eta(j)), w))
+    info.sensor.position_information(&p).ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })
 }
 
 /// `G^eta(t0, t_f)` (letter eq. 9) by Simpson's rule on the half-step grid, the transition being
@@ -67,17 +72,16 @@ where
     let tf = traj.horizon.time(last);
     let h = traj.horizon.step;
     let mut g = SMatrix::<T, NE, NE>::zeros();
-    let mut flat = true;
+    // a position that is the flat output has the constant H_eta = [I 0] (no Jacobian per sample)
+    let flat = is_flat_position::<K, NE>(&position_jacobian(model, &traj.eta(0)).map(|x| x.value()));
     for j in 0..=last {
         let weight = simpson_weight(j, last, h);
-        let (jp, w) = eta_measurement_information(model, info, traj, j)?;
-        if j == 0 {
-            flat = is_flat_position::<K, NE>(&jp.map(|x| x.value()));
-        }
+        let s = traj.horizon.time(j) - tf;
         if flat {
-            add_kronecker(&mut g, &powers::<NE>(traj.horizon.time(j) - tf, K), &w, weight);
+            add_kronecker(&mut g, &powers::<NE>(s, K), &position_information_at(info, traj, j)?, weight);
         } else {
-            g += congruence(&measurement_factor::<T, K, NE>(&jp, traj.horizon.time(j) - tf), &w) * T::cst(weight);
+            let (jp, w) = eta_measurement_information(model, info, traj, j)?;
+            g += congruence(&measurement_factor::<T, K, NE>(&jp, s), &w) * T::cst(weight);
         }
     }
     if flat {
@@ -91,11 +95,7 @@ where
 /// `sum_(a <= b) s^(b-a) / (b-a)! jp_a` (no `NE x NE` product).
 fn measurement_factor<T: Real, const K: usize, const NE: usize>(jp: &SMatrix<T, 2, NE>, s: f64) -> SMatrix<T, 2, NE> {
     let r = NE / K;
-    let mut coefficients = [0.0; crate::taylor::MAX_ORDER + 1];
-    coefficients[0] = 1.0;
-    for n in 1..r {
-        coefficients[n] = coefficients[n - 1] * (s / n as f64);
-    }
+    let coefficients = powers::<NE>(s, K);
     let mut out = SMatrix::<T, 2, NE>::zeros();
     for b in 0..r {
         for a in 0..=b {
@@ -304,7 +304,7 @@ where
     Ok((spectrum, gradient))
 }
 
-/// `c_b = s^b / b!`, `b < NE / k`: for a position that is the flat output (`H_eta = [I 0 ...]`,
+/// `c_b = s^b / b!`, `b < NE / k` (the blocks of `exp(A_b s)`): for a position that is the flat output (`H_eta = [I 0 ...]`,
 /// both shipped robots), `L = H_eta exp(A_b s) = c^T (x) I_2` (Kronecker product), so that
 /// `L^T W L = (c c^T) (x) W` ([`add_kronecker`]) and `L S L^T = sum_(b,d) c_b c_d S_bd`
 /// ([`kronecker_weights`]): a few times fewer multiply-adds than the products of the general
