@@ -1,7 +1,8 @@
 //! Prints every evaluation of one solve (objective, largest constraint value), with the
 //! scenario's `constraint_rows = "blocks"` if set (other settings: every row).
 //!
-//! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6`
+//! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6 [index]` (the planner
+//! bench's starts are seed 1, index 0..20)
 
 use flatsense::gramian::Method;
 use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, Nlp, NlpSolver};
@@ -60,9 +61,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scenario = Scenario::load(args.get(1).map_or("unicycle", |s| s))?;
     let method: Method = args.get(2).map_or("as", |s| s).parse()?;
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let index: u64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
     let problem = AnyProblem::from_scenario(&scenario)?;
     with_problem!(&problem, |p| {
-        let x0 = p.initial_decision(InitialGuess::Random { seed, index: 0 })?;
+        let x0 = p.initial_decision(InitialGuess::Random { seed, index })?;
         let mut ev = Evaluator::new(p, method);
         let solver = NloptSolver { settings: scenario.solver.clone() };
         let mut logged = Logged(&mut ev);

@@ -333,7 +333,8 @@ pub struct SolverConfig {
     pub max_iterations: usize,
     /// Wall-time limit of one optimisation (s), default 10.
     pub max_seconds: f64,
-    /// Tolerance on each constraint (unit of the constrained quantity), default 1e-8.
+    /// Tolerance on each constraint (unit of the constrained quantity), default 1e-7: NLopt counts
+    /// a point feasible within it (and tests convergence only at feasible points).
     pub constraint_tolerance: f64,
     /// How the constraint rows (one per constraint and sample) reach the solver, default
     /// `screened`.
@@ -350,7 +351,7 @@ impl Default for SolverConfig {
             xtol_rel: 1e-4,
             max_iterations: 300,
             max_seconds: 10.0,
-            constraint_tolerance: 1e-8,
+            constraint_tolerance: 1e-7,
             constraint_rows: ConstraintRows::default(),
             block_samples: 5,
         }
