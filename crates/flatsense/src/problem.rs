@@ -13,7 +13,7 @@ use crate::scenario::{RandomConfig, RobotConfig, Scenario, SolverConfig, TimingC
 use crate::sensor::RangeSensor;
 use crate::spline::BSpline;
 use crate::timing::{Horizon, TimingLaw};
-use crate::trajectory::{Sampler, Trajectory};
+use crate::trajectory::{PartialTrajectory, Sampler, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::collections::BTreeMap;
 
@@ -267,6 +267,34 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         }
     }
 
+    /// Whether [`Self::partial_objective_gradient`] serves `method`: the `as-fl*` Gramians of a
+    /// model whose position is its flat output read only the positions and the end points.
+    pub fn reads_positions_only(&self, method: Method) -> bool {
+        method != Method::As && self.position_linear && self.model.flat_output_is_position()
+    }
+
+    /// Whether a gradient pass that differentiates a few constraint rows may sample the states at
+    /// some samples only (from an `f64` pass's values): for [`Self::reads_positions_only`] under
+    /// the uniform law, where the `f64` and dual passes give the same values bit for bit (the
+    /// constant-speed law's dual arc length, a linear form in the control points, rounds
+    /// differently from the `f64` one).
+    pub fn partial_passes(&self, method: Method) -> bool {
+        self.reads_positions_only(method) && self.law == TimingLaw::Uniform
+    }
+
+    /// [`Self::objective_gradient`] from a partial trajectory holding the states at its first and
+    /// last samples, for the methods of [`Self::reads_positions_only`] (the same numbers); `None`
+    /// for the others.
+    pub fn partial_objective_gradient<const W: usize>(
+        &self,
+        method: Method,
+        traj: &PartialTrajectory<Grad<W>, N, K, NE>,
+        work: &mut CoefficientSensitivities<N>,
+    ) -> Option<Result<(Spectrum, SVector<f64, W>), Error>> {
+        self.reads_positions_only(method)
+            .then(|| as_fl_gramian_gradient(&self.model, &self.info, traj, method, self.mu, &mut work.measurement))
+    }
+
     /// `||G||_mu` of `method` along a trajectory sampled in dual numbers, with its gradient along
     /// the trajectory's `W` directions: by the adjoint of the information ODE for `as`
     /// ([`as_gramian_gradient`]); for `as-fl*`, eq. (21) in reverse with its end-point matrices
@@ -323,17 +351,59 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// [`Problem::constraints`] that [`Problem::constraint_kinds`] labels so, by the same formula
     /// (bit for bit, derivatives included). `kind` must be one of this problem's.
     pub fn constraint_at<T: Real>(&self, traj: &Trajectory<T, N, K, NE>, kind: ConstraintKind, sample: usize) -> T {
+        let value = match kind {
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => traj.state[sample][c],
+            ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[sample][c],
+            ConstraintKind::Singularity => traj.margin[sample],
+            ConstraintKind::CurveLength => traj.jets.curve_length,
+        };
+        self.bound(kind, value)
+    }
+
+    /// [`Self::constraint_at`] from a partial trajectory (the same numbers): `None` when the
+    /// constraint needs the states at a sample it does not hold ([`Self::needs_states`]).
+    pub fn partial_constraint_at<T: Real>(
+        &self,
+        traj: &PartialTrajectory<T, N, K, NE>,
+        kind: ConstraintKind,
+        sample: usize,
+    ) -> Option<T> {
+        let at = || traj.index_of(sample);
+        let value = match kind {
+            // the first two state components are the position (FlatSystem::position_of_eta)
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) if c < 2 => {
+                *traj.zeroth.get(sample)?.get(c)?
+            }
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => traj.state[at()?][c],
+            ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[at()?][c],
+            ConstraintKind::Singularity => traj.margin[at()?],
+            ConstraintKind::CurveLength => traj.curve_length?,
+        };
+        Some(self.bound(kind, value))
+    }
+
+    /// Whether a constraint of `kind` reads the states or inputs of its sample (not only the
+    /// position or the curve length).
+    pub fn needs_states(kind: ConstraintKind) -> bool {
+        !matches!(
+            kind,
+            ConstraintKind::StateLower(0 | 1) | ConstraintKind::StateUpper(0 | 1) | ConstraintKind::CurveLength
+        )
+    }
+
+    /// `g = bound - value` or `value - bound` for the bound `kind` puts on `value`.
+    fn bound<T: Real>(&self, kind: ConstraintKind, value: T) -> T {
         let bound = |bounds: &[(usize, f64, f64)], c: usize| {
             bounds.iter().find(|b| b.0 == c).map_or((f64::NAN, f64::NAN), |&(_, lo, hi)| (lo, hi))
         };
         match kind {
-            ConstraintKind::StateLower(c) => below(traj.state[sample][c], bound(&self.state_bounds, c).0),
-            ConstraintKind::StateUpper(c) => above(traj.state[sample][c], bound(&self.state_bounds, c).1),
-            ConstraintKind::InputLower(c) => below(traj.input[sample][c], bound(&self.input_bounds, c).0),
-            ConstraintKind::InputUpper(c) => above(traj.input[sample][c], bound(&self.input_bounds, c).1),
-            ConstraintKind::Singularity => below(traj.margin[sample], self.singularity_margin),
+            ConstraintKind::StateLower(c) => below(value, bound(&self.state_bounds, c).0),
+            ConstraintKind::StateUpper(c) => above(value, bound(&self.state_bounds, c).1),
+            ConstraintKind::InputLower(c) => below(value, bound(&self.input_bounds, c).0),
+            ConstraintKind::InputUpper(c) => above(value, bound(&self.input_bounds, c).1),
+            ConstraintKind::Singularity => below(value, self.singularity_margin),
             ConstraintKind::CurveLength => match self.law {
-                TimingLaw::ConstantSpeed { speed } => below(traj.jets.curve_length, speed * self.horizon.duration),
+                TimingLaw::ConstantSpeed { speed } => below(value, speed * self.horizon.duration),
                 TimingLaw::Uniform => T::cst(f64::NAN),
             },
         }

@@ -480,6 +480,8 @@ fn derivative_parts<const W: usize, const K: usize>(x: &SVector<Grad<W>, K>) -> 
 /// parts are computed by the same operations, the derivative parts do not depend on the values;
 /// tested); otherwise the dual-number jets, whose derivative parts are kept for next time. The
 /// curve length, which is not linear in the control points, is always computed in dual numbers.
+/// `values`, when given, are the `f64` jets of the control points' values (from a value pass of
+/// the same sampler), which spares evaluating them again.
 #[allow(clippy::too_many_arguments)]
 pub fn flat_jets_reusing<const W: usize, const K: usize>(
     spline: &BSpline,
@@ -489,6 +491,7 @@ pub fn flat_jets_reusing<const W: usize, const K: usize>(
     order: usize,
     ws: &mut JetWorkspace,
     kept: &mut JetTangents<W, K>,
+    values: Option<&Jets<f64, K>>,
     out: &mut Jets<Grad<W>, K>,
 ) -> Result<(), TimingError> {
     if !kept.reusable(law, horizon, order, points) {
@@ -504,10 +507,15 @@ pub fn flat_jets_reusing<const W: usize, const K: usize>(
         }
         return Ok(());
     }
-    kept.value_points.clear();
-    kept.value_points.extend(points.iter().map(|p| p.map(|x| x.re)));
-    flat_jets(spline, &kept.value_points, law, horizon, order, ws, &mut kept.value_jets)?;
-    let values = &kept.value_jets;
+    let values = match values {
+        Some(values) if values.order == order && values.values.len() == horizon.samples() * (order + 1) => values,
+        _ => {
+            kept.value_points.clear();
+            kept.value_points.extend(points.iter().map(|p| p.map(|x| x.re)));
+            flat_jets(spline, &kept.value_points, law, horizon, order, ws, &mut kept.value_jets)?;
+            &kept.value_jets
+        }
+    };
     let attach = |x: &SVector<f64, K>, eps: &[SVector<f64, W>; K]| -> SVector<Grad<W>, K> {
         SVector::from_fn(|d, _| Grad::from_parts(x[d], eps[d]))
     };
@@ -524,6 +532,52 @@ pub fn flat_jets_reusing<const W: usize, const K: usize>(
     out.curve_length = arc_length(&pieces, 0.0, 1.0);
     out.pieces = pieces;
     Ok(())
+}
+
+/// The dual jets a partial gradient pass needs ([`crate::trajectory::Sampler::sample_partial`]):
+/// the order-0 entries `xi(t_j)` at every sample (into `zeroth`) and the whole jets at the samples
+/// `wanted` (into `jets`, `order + 1` entries per sample), the same numbers as [`flat_jets_reusing`]
+/// gives at those entries. `values` are the `f64` jets of the control points' values. When the
+/// kept derivative parts serve, only those entries are assembled and the curve length is not
+/// computed (`None`); otherwise all jets are evaluated in dual numbers into `scratch` (their
+/// derivative parts kept) and the curve length is returned.
+#[allow(clippy::too_many_arguments)]
+pub fn flat_jets_partial<const W: usize, const K: usize>(
+    spline: &BSpline,
+    points: &[SVector<Grad<W>, K>],
+    law: &TimingLaw,
+    horizon: &Horizon,
+    order: usize,
+    ws: &mut JetWorkspace,
+    kept: &mut JetTangents<W, K>,
+    values: &Jets<f64, K>,
+    wanted: &[usize],
+    zeroth: &mut Vec<SVector<Grad<W>, K>>,
+    jets: &mut Vec<SVector<Grad<W>, K>>,
+    scratch: &mut Jets<Grad<W>, K>,
+) -> Result<Option<Grad<W>>, TimingError> {
+    let (n, width) = (horizon.samples(), order + 1);
+    zeroth.clear();
+    jets.clear();
+    let wanted = || wanted.iter().copied().filter(|&j| j < n);
+    let shaped = values.order == order && values.values.len() == n * width;
+    if shaped && kept.reusable(law, horizon, order, points) && kept.values.len() == n * width {
+        let attach = |k: usize| -> SVector<Grad<W>, K> {
+            let (x, eps) = (&values.values[k], &kept.values[k]);
+            SVector::from_fn(|d, _| Grad::from_parts(x[d], eps[d]))
+        };
+        zeroth.extend((0..n).map(|j| attach(j * width)));
+        for j in wanted() {
+            jets.extend((0..width).map(|m| attach(j * width + m)));
+        }
+        return Ok(None);
+    }
+    flat_jets_reusing(spline, points, law, horizon, order, ws, kept, shaped.then_some(values), scratch)?;
+    zeroth.extend((0..n).map(|j| scratch.values[j * width]));
+    for j in wanted() {
+        jets.extend_from_slice(scratch.at(j));
+    }
+    Ok(Some(scratch.curve_length))
 }
 
 /// Finds `s_j` with `ell(s_j) = speed t_j` in `f64`.
@@ -744,7 +798,7 @@ mod tests {
         let mut kept = JetTangents::<6, 2>::default();
         let (mut reused, mut fresh) = (Jets::new(), Jets::new());
         assert!(!kept.reusable(&law, &horizon, 4, &first));
-        flat_jets_reusing(&spline, &first, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets_reusing(&spline, &first, &law, &horizon, 4, &mut ws, &mut kept, None, &mut reused).unwrap();
         flat_jets(&spline, &first, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert_same_jets(&reused, &fresh);
         // same derivative parts, other values: the f64 jets with the kept derivative parts
@@ -752,14 +806,22 @@ mod tests {
         // another horizon or order: computed afresh
         assert!(!kept.reusable(&law, &Horizon::new(5.0, 0.1), 4, &second));
         assert!(!kept.reusable(&law, &horizon, 3, &second));
-        flat_jets_reusing(&spline, &second, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets_reusing(&spline, &second, &law, &horizon, 4, &mut ws, &mut kept, None, &mut reused).unwrap();
         flat_jets(&spline, &second, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert!(!reused.left.is_empty(), "the knots must fall on samples for this test");
         assert_same_jets(&reused, &fresh);
+        // the caller's f64 jets of the same values: the same jets again
+        let values: Vec<SVector<f64, 2>> = second.iter().map(|p| p.map(|x| x.re)).collect();
+        let mut value_jets = Jets::new();
+        flat_jets(&spline, &values, &law, &horizon, 4, &mut ws, &mut value_jets).unwrap();
+        let mut given = Jets::new();
+        flat_jets_reusing(&spline, &second, &law, &horizon, 4, &mut ws, &mut kept, Some(&value_jets), &mut given)
+            .unwrap();
+        assert_same_jets(&given, &fresh);
         // other derivative parts: computed afresh
         let third = dual_points(8, |i, d| (i + d) as f64, |i, d| tangent(i, d) * 2.0);
         assert!(!kept.reusable(&law, &horizon, 4, &third));
-        flat_jets_reusing(&spline, &third, &law, &horizon, 4, &mut ws, &mut kept, &mut reused).unwrap();
+        flat_jets_reusing(&spline, &third, &law, &horizon, 4, &mut ws, &mut kept, None, &mut reused).unwrap();
         flat_jets(&spline, &third, &law, &horizon, 4, &mut ws, &mut fresh).unwrap();
         assert_same_jets(&reused, &fresh);
         // the constant-speed law's jets depend on the values: never reused

@@ -5,7 +5,9 @@ use crate::Real;
 use crate::model::FlatSystem;
 use crate::real::Grad;
 use crate::spline::BSpline;
-use crate::timing::{Horizon, JetTangents, JetWorkspace, Jets, TimingError, TimingLaw, flat_jets, flat_jets_reusing};
+use crate::timing::{
+    Horizon, JetTangents, JetWorkspace, Jets, TimingError, TimingLaw, flat_jets, flat_jets_partial, flat_jets_reusing,
+};
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -132,8 +134,66 @@ impl Sampler {
         M: FlatSystem<N, K, NE>,
     {
         let (spline, law, horizon) = (&self.spline, &self.law, &self.horizon);
-        flat_jets_reusing(spline, points, law, horizon, self.order, &mut self.workspace, kept, &mut out.jets)?;
+        flat_jets_reusing(spline, points, law, horizon, self.order, &mut self.workspace, kept, None, &mut out.jets)?;
         self.states_and_inputs(model, out)
+    }
+
+    /// [`Self::sample_reusing`] where only some samples need derivatives, for a model whose
+    /// sensed position is its flat output ([`FlatSystem::flat_output_is_position`]): the
+    /// positions at every sample, and the jets, states, inputs and margins at the samples
+    /// `wanted` (sorted), by the same operations as a full pass (bit for bit). `reference` is
+    /// this sampler's `f64` trajectory of the control points' values: its jets give the values,
+    /// its angles the branch of each wanted sample's.
+    pub fn sample_partial<M, const W: usize, const N: usize, const K: usize, const NE: usize>(
+        &mut self,
+        model: &M,
+        points: &[SVector<Grad<W>, K>],
+        kept: &mut JetTangents<W, K>,
+        reference: &Trajectory<f64, N, K, NE>,
+        wanted: &[usize],
+        out: &mut PartialTrajectory<Grad<W>, N, K, NE>,
+    ) -> Result<(), TrajectoryError>
+    where
+        M: FlatSystem<N, K, NE>,
+    {
+        let (spline, law, horizon, order) = (&self.spline, &self.law, &self.horizon, self.order);
+        let ws = &mut self.workspace;
+        let (zeroth, jets, scratch) = (&mut out.zeroth, &mut out.jets, &mut out.scratch);
+        out.curve_length = flat_jets_partial(
+            spline,
+            points,
+            law,
+            horizon,
+            order,
+            ws,
+            kept,
+            &reference.jets,
+            wanted,
+            zeroth,
+            jets,
+            scratch,
+        )?;
+        out.horizon = self.horizon;
+        out.order = order;
+        let n = self.horizon.samples();
+        out.samples.clear();
+        out.samples.extend(wanted.iter().copied().filter(|&j| j < n));
+        out.extended_state.clear();
+        out.extended_input.clear();
+        out.input.clear();
+        out.state.clear();
+        out.margin.clear();
+        for (i, &j) in out.samples.iter().enumerate() {
+            let angles = reference.extended_state.get(j).map(|q| q.map(|x| x.value()));
+            let jet = &out.jets[i * (order + 1)..(i + 1) * (order + 1)];
+            let at = sample_state(model, jet, self.horizon.time(j), j, angles.as_ref())?;
+            out.state.push(at.extended_state.fixed_rows::<N>(0).into_owned());
+            out.extended_state.push(at.extended_state);
+            out.extended_input.push(at.extended_input);
+            out.input.push(at.input);
+            out.margin.push(at.margin);
+        }
+        Ok(())
     }
 
     /// States, inputs and margins from the jets in `out`.
@@ -156,43 +216,14 @@ impl Sampler {
         out.margin.clear();
         let r = NE / K;
         for j in 0..n {
-            let time = self.horizon.time(j);
-            let jet = out.jets.at(j);
-            let mut eta = SVector::<T, NE>::zeros();
-            for (m, block) in jet.iter().take(r).enumerate() {
-                for d in 0..K {
-                    eta[m * K + d] = block[d];
-                }
-            }
-            let v = jet[r];
-            let mut qe = model.eta_to_extended(&eta);
-            // angles continuous along the path (atan2 jumps by 2 pi; derivatives are unaffected)
-            if let Some(previous) = out.extended_state.last() {
-                for &c in model.angle_components() {
-                    let turns = ((previous[c].value() - qe[c].value()) / std::f64::consts::TAU).round();
-                    if turns != 0.0 {
-                        qe[c] += T::cst(turns * std::f64::consts::TAU);
-                    }
-                }
-            }
-            let margin = model.singularity_margin(&qe);
-            if margin.value().is_nan() || margin.value() <= 1e-12 {
-                return Err(TrajectoryError::Singular { sample: j, time, value: margin.value() });
-            }
-            let ue = model.extended_input(&qe, &v).ok_or(TrajectoryError::Singular {
-                sample: j,
-                time,
-                value: margin.value(),
-            })?;
-            let u = model.physical_input(&qe, &ue);
-            if qe.iter().chain(ue.iter()).any(|x| !x.value().is_finite()) {
-                return Err(TrajectoryError::NonFinite { what: "state or input", sample: j, time });
-            }
-            out.state.push(qe.fixed_rows::<N>(0).into_owned());
-            out.extended_state.push(qe);
-            out.extended_input.push(ue);
-            out.input.push(u);
-            out.margin.push(margin);
+            // angles continuous along the path: on the branch of the sample before
+            let previous = out.extended_state.last().map(|q| q.map(|x| x.value()));
+            let at = sample_state(model, out.jets.at(j), self.horizon.time(j), j, previous.as_ref())?;
+            out.state.push(at.extended_state.fixed_rows::<N>(0).into_owned());
+            out.extended_state.push(at.extended_state);
+            out.extended_input.push(at.extended_input);
+            out.input.push(at.input);
+            out.margin.push(at.margin);
         }
         out.left_limits.clear();
         for (j, jet) in out.jets.left_jets() {
@@ -206,6 +237,188 @@ impl Sampler {
             out.left_limits.push((j, model.physical_input(&qe, &ue), ue));
         }
         Ok(())
+    }
+}
+
+/// The Brunovsky state `eta = (xi, xi', ..., xi^(r-1))` of one jet (blocks of `K`).
+fn jet_eta<T: Real, const K: usize, const NE: usize>(jet: &[SVector<T, K>]) -> SVector<T, NE> {
+    SVector::from_fn(|i, _| jet[i / K][i % K])
+}
+
+/// What the flatness maps give at one sample.
+struct SampleState<T, const K: usize, const NE: usize> {
+    extended_state: SVector<T, NE>,
+    extended_input: SVector<T, K>,
+    input: SVector<T, K>,
+    margin: T,
+}
+
+/// The extended state, extended input, physical input and singularity margin at half-step sample
+/// `j` (time `time`) from its jet, each angle on the branch nearest `angles` (the extended state
+/// of the sample before, or the same sample's in a value pass; atan2 jumps by 2 pi, derivatives
+/// are unaffected).
+fn sample_state<M, T, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    jet: &[SVector<T, K>],
+    time: f64,
+    j: usize,
+    angles: Option<&SVector<f64, NE>>,
+) -> Result<SampleState<T, K, NE>, TrajectoryError>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let r = NE / K;
+    let eta = jet_eta::<T, K, NE>(jet);
+    let v = jet[r];
+    let mut qe = model.eta_to_extended(&eta);
+    if let Some(previous) = angles {
+        for &c in model.angle_components() {
+            let turns = ((previous[c] - qe[c].value()) / std::f64::consts::TAU).round();
+            if turns != 0.0 {
+                qe[c] += T::cst(turns * std::f64::consts::TAU);
+            }
+        }
+    }
+    let margin = model.singularity_margin(&qe);
+    if margin.value().is_nan() || margin.value() <= 1e-12 {
+        return Err(TrajectoryError::Singular { sample: j, time, value: margin.value() });
+    }
+    let ue =
+        model.extended_input(&qe, &v).ok_or(TrajectoryError::Singular { sample: j, time, value: margin.value() })?;
+    let u = model.physical_input(&qe, &ue);
+    if qe.iter().chain(ue.iter()).any(|x| !x.value().is_finite()) {
+        return Err(TrajectoryError::NonFinite { what: "state or input", sample: j, time });
+    }
+    Ok(SampleState { extended_state: qe, extended_input: ue, input: u, margin })
+}
+
+/// A trajectory with its states and inputs at some samples only ([`Sampler::sample_partial`]):
+/// what a gradient pass needs when the objective reads only the positions and the end points
+/// (the `as-fl*` Gramians of a model whose position is its flat output) and the constraint rows
+/// it differentiates are few.
+#[derive(Debug, Clone)]
+pub struct PartialTrajectory<T, const N: usize, const K: usize, const NE: usize> {
+    /// the horizon sampled
+    pub horizon: Horizon,
+    /// the jets' highest order `r`
+    pub order: usize,
+    /// the flat output `xi(t_j)` (the position) at every half-step sample
+    pub zeroth: Vec<SVector<T, K>>,
+    /// the samples below hold jets, states and inputs for (increasing)
+    pub samples: Vec<usize>,
+    /// the jets `xi..xi^(r)` at each of `samples` (`r + 1` entries each; right limits on a knot)
+    pub jets: Vec<SVector<T, K>>,
+    /// extended state `q_e` at each of `samples`
+    pub extended_state: Vec<SVector<T, NE>>,
+    /// extended input `u_e` at each of `samples`
+    pub extended_input: Vec<SVector<T, K>>,
+    /// state `q` at each of `samples`
+    pub state: Vec<SVector<T, N>>,
+    /// physical input `u` at each of `samples`
+    pub input: Vec<SVector<T, K>>,
+    /// singularity margin at each of `samples`
+    pub margin: Vec<T>,
+    /// the curve length, when the pass computed it (not when the uniform law's kept derivative
+    /// parts served: no constraint reads it then)
+    pub curve_length: Option<T>,
+    /// work memory: all jets, when they had to be evaluated in dual numbers
+    scratch: Jets<T, K>,
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> PartialTrajectory<T, N, K, NE> {
+    /// Empty buffers.
+    pub fn new() -> Self {
+        Self {
+            horizon: Horizon::new(1.0, 1.0),
+            order: 0,
+            zeroth: Vec::new(),
+            samples: Vec::new(),
+            jets: Vec::new(),
+            extended_state: Vec::new(),
+            extended_input: Vec::new(),
+            state: Vec::new(),
+            input: Vec::new(),
+            margin: Vec::new(),
+            curve_length: None,
+            scratch: Jets::new(),
+        }
+    }
+
+    /// Where half-step sample `j` is in [`Self::samples`], if there.
+    pub fn index_of(&self, j: usize) -> Option<usize> {
+        self.samples.binary_search(&j).ok()
+    }
+
+    /// The jet at half-step sample `j`, if sampled.
+    pub fn jet(&self, j: usize) -> Option<&[SVector<T, K>]> {
+        let w = self.order + 1;
+        self.index_of(j).map(|i| &self.jets[i * w..(i + 1) * w])
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> Default for PartialTrajectory<T, N, K, NE> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What the `as-fl*` Gramians read from a sampled path: the position at every sample, the
+/// Brunovsky state and the flat input at the end points, the extended state at the last one.
+/// [`Trajectory`] and [`PartialTrajectory`] (where it holds those samples) provide it.
+pub trait FlatPath<T, const N: usize, const K: usize, const NE: usize> {
+    /// the horizon sampled
+    fn horizon(&self) -> &Horizon;
+    /// the planar position at half-step sample `j`
+    fn position(&self, j: usize) -> SVector<T, 2>;
+    /// the Brunovsky state at half-step sample `j` (`None` if not sampled)
+    fn eta_at(&self, j: usize) -> Option<SVector<T, NE>>;
+    /// the flat input `xi^(r)` at half-step sample `j` (`None` if not sampled)
+    fn flat_input_at(&self, j: usize) -> Option<SVector<T, K>>;
+    /// the extended state at half-step sample `j` (`None` if not sampled)
+    fn extended_state_at(&self, j: usize) -> Option<SVector<T, NE>>;
+    /// index of the last sample (`t_f`)
+    fn last_sample(&self) -> usize {
+        self.horizon().samples() - 1
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> FlatPath<T, N, K, NE> for Trajectory<T, N, K, NE> {
+    fn horizon(&self) -> &Horizon {
+        &self.horizon
+    }
+    fn position(&self, j: usize) -> SVector<T, 2> {
+        SVector::from_fn(|d, _| self.state[j][d])
+    }
+    fn eta_at(&self, j: usize) -> Option<SVector<T, NE>> {
+        (j < self.len()).then(|| self.eta(j))
+    }
+    fn flat_input_at(&self, j: usize) -> Option<SVector<T, K>> {
+        (j < self.len()).then(|| self.flat_input(j))
+    }
+    fn extended_state_at(&self, j: usize) -> Option<SVector<T, NE>> {
+        self.extended_state.get(j).copied()
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize, const NE: usize> FlatPath<T, N, K, NE>
+    for PartialTrajectory<T, N, K, NE>
+{
+    fn horizon(&self) -> &Horizon {
+        &self.horizon
+    }
+    /// The flat output (the position, [`FlatSystem::flat_output_is_position`]).
+    fn position(&self, j: usize) -> SVector<T, 2> {
+        SVector::from_fn(|d, _| self.zeroth[j][d])
+    }
+    fn eta_at(&self, j: usize) -> Option<SVector<T, NE>> {
+        self.jet(j).map(jet_eta::<T, K, NE>)
+    }
+    fn flat_input_at(&self, j: usize) -> Option<SVector<T, K>> {
+        self.jet(j).map(|jet| jet[NE / K])
+    }
+    fn extended_state_at(&self, j: usize) -> Option<SVector<T, NE>> {
+        self.index_of(j).map(|i| self.extended_state[i])
     }
 }
 
@@ -227,8 +440,7 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> Trajectory<T, N, 
     /// The Brunovsky state `eta = (xi, xi', ..., xi^(r-1))` at sample `j` (blocks of `K`), from
     /// the jets (right limits on a knot).
     pub fn eta(&self, j: usize) -> SVector<T, NE> {
-        let jet = self.jets.at(j);
-        SVector::from_fn(|i, _| jet[i / K][i % K])
+        jet_eta::<T, K, NE>(self.jets.at(j))
     }
 
     /// The flat input `v = xi^(r)` at sample `j` (the right limit on a knot).

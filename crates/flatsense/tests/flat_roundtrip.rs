@@ -41,7 +41,20 @@ fn check_round_trips<M, const N: usize, const K: usize, const NE: usize>(
         let again = model.extended_input(&model.eta_to_extended(&model.extended_to_eta(&qe)), &v).expect("regular");
         assert_relative_eq!(again, ue, epsilon = 1e-11, max_relative = 1e-11);
         assert_relative_eq!(model.physical_input(&back, &again), model.physical_input(&qe, &ue), max_relative = 1e-11);
+        // the position is the flat output where the model says so: the same bits, and the first
+        // two state components
+        if model.flat_output_is_position() {
+            let p = model.position_of_eta(&eta);
+            assert_eq!((p[0].to_bits(), p[1].to_bits()), (eta[0].to_bits(), eta[1].to_bits()));
+            let q = model.eta_to_extended(&eta);
+            assert_eq!((q[0].to_bits(), q[1].to_bits()), (eta[0].to_bits(), eta[1].to_bits()));
+        }
     }
+}
+
+#[test]
+fn both_robots_sense_their_flat_output() {
+    assert!(Unicycle.flat_output_is_position() && PlanarQuadrotor::default().flat_output_is_position());
 }
 
 #[test]

@@ -254,11 +254,33 @@ fn check_selected_rows<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, 
             .expect("regular");
         assert_eq!((s.mu_norm, s.lambda_min), (full.mu_norm, full.lambda_min), "{case} {method}");
         assert_eq!(selected_gradient, gradient, "{case} {method}");
-        assert_eq!(seen, values, "{case} {method}: select sees every value");
+        let differ: Vec<(usize, f64, f64)> = (0..m)
+            .filter(|&i| seen[i].to_bits() != values[i].to_bits())
+            .map(|i| (i, seen[i], values[i]))
+            .take(8)
+            .collect();
+        assert!(differ.is_empty(), "{case} {method}: select sees every value, not {differ:?}");
         assert_eq!(evaluator.constraints(), &values[..], "{case} {method}: the gradient pass's values");
         let largest = (0..m).fold(0, |a, i| if values[i] > values[a] { i } else { a });
         for (k, &i) in picked.iter().chain([largest].iter()).enumerate() {
             assert_eq!(selected[k * n..(k + 1) * n], jacobian[i * n..(i + 1) * n], "{case} {method}: row {i}");
+        }
+        // a fresh evaluator whose first passes select rows (AS-FL: the partial pass, first with
+        // dual jets throughout, then, under the uniform law, with the kept derivative parts)
+        let mut fresh = Evaluator::new(problem, method);
+        for round in 0..2 {
+            let mut again = vec![f64::NAN; n * (picked.len() + 1)];
+            let mut again_gradient = vec![0.0; n];
+            let mut pick = |v: &[f64], rows: &mut Vec<usize>| {
+                rows.clear();
+                rows.extend((0..m).step_by(7));
+                rows.push((0..m).fold(0, |a, i| if v[i] > v[a] { i } else { a }));
+            };
+            let s = fresh.evaluate_with_selected_rows(&x, &mut again_gradient, &mut pick, &mut again).expect("regular");
+            assert_eq!((s.mu_norm, s.lambda_min), (full.mu_norm, full.lambda_min), "{case} {method} {round}");
+            assert_eq!(again_gradient, gradient, "{case} {method} {round}");
+            assert_eq!(fresh.constraints(), &values[..], "{case} {method} {round}");
+            assert_eq!(again, selected, "{case} {method} {round}");
         }
     }
 }

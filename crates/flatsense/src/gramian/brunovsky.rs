@@ -16,7 +16,7 @@ use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
 use crate::real::{Grad, derivative_of, jacobian, unit};
 use crate::tangent::Tangent;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{FlatPath, Trajectory};
 use nalgebra::{Const, SMatrix, SVector};
 use num_dual::{Dual, Dual64};
 
@@ -158,7 +158,8 @@ where
     let last = traj.last();
     let j0 = model.eta_jacobian(&traj.eta(0));
     let prior_eta = congruence(&j0, &info.extended_prior.map(T::cst));
-    let phi = transition(model, traj, method);
+    let end = (&traj.eta(last), &traj.flat_input(last), &traj.extended_state[last]);
+    let phi = transition(model, traj.horizon.time(last), end, method);
     let g_eta = congruence(&phi, &prior_eta) + quadrature;
     let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
     let g = congruence(&d, &g_eta).fixed_view::<N, N>(0, 0).into_owned();
@@ -172,23 +173,24 @@ where
 /// `Y Z` (`as-fl`), minus `Y E Z` (`as-fl-corrected`), or alone (`as-fl-brunovsky`).
 fn transition<M, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    traj: &Trajectory<T, N, K, NE>,
+    tf: f64,
+    end: (&SVector<T, NE>, &SVector<T, K>, &SVector<T, NE>),
     method: Method,
 ) -> SMatrix<T, NE, NE>
 where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    let last = traj.last();
-    let delta = -traj.horizon.time(last);
+    let (eta, v, final_state) = end;
+    let delta = -tf;
     let exp = lift::<T, NE, NE>(&brunovsky_exp::<NE>(K, delta));
     if method == Method::AsFlBrunovsky {
         return exp;
     }
     let y = lift::<T, NE, K>(&brunovsky_input_gain::<NE, K>(delta));
-    let z = model.input_sensitivity(&traj.eta(last), &traj.flat_input(last));
+    let z = model.input_sensitivity(eta, v);
     match method {
-        Method::AsFlCorrected => exp - y * model.decoupling(&traj.extended_state[last]).0 * z,
+        Method::AsFlCorrected => exp - y * model.decoupling(final_state).0 * z,
         _ => exp + y * z,
     }
 }
@@ -217,36 +219,43 @@ fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
 /// the quadrature, a sum of `2N + 1` per-sample terms, is contracted at each sample with
 /// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of `W`
 /// over the position.
-pub fn as_fl_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
+pub fn as_fl_gramian_gradient<M, P, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
     info: &Information<N, NE>,
-    traj: &Trajectory<Grad<W>, N, K, NE>,
+    traj: &P,
     method: Method,
     mu: f64,
     measurement: &mut Vec<SMatrix<Grad<2>, 2, 2>>,
 ) -> Result<(Spectrum, SVector<f64, W>), Error>
 where
     M: FlatSystem<N, K, NE>,
+    P: FlatPath<Grad<W>, N, K, NE>,
 {
-    let last = traj.last();
-    let tf = traj.horizon.time(last);
-    let h = traj.horizon.step;
-    let eta0 = traj.eta(0).map(|x| x.re);
+    let last = traj.last_sample();
+    let horizon = *traj.horizon();
+    let tf = horizon.time(last);
+    let h = horizon.step;
+    let unsampled = |sample: usize| GramianError::Unsampled { sample };
+    let final_state = traj.extended_state_at(last).ok_or(unsampled(last))?;
+    let (eta_first, eta_last) = (traj.eta_at(0).ok_or(unsampled(0))?, traj.eta_at(last).ok_or(unsampled(last))?);
+    let v_last = traj.flat_input_at(last).ok_or(unsampled(last))?;
+    let eta0 = eta_first.map(|x| x.re);
     let jp = position_jacobian(model, &eta0);
-    let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, traj.horizon.time(j) - tf);
+    let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, horizon.time(j) - tf);
     let flat_position = is_flat_position::<K, NE>(&jp);
     // W(p_j) with its gradient over the position, kept for the reverse sweep below
     measurement.clear();
     let mut quadrature = SMatrix::<f64, NE, NE>::zeros();
     for j in 0..=last {
-        let p = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(traj.state[j][d].re, d));
+        let position = traj.position(j);
+        let p = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(position[d].re, d));
         let w = info
             .sensor
             .position_information(&p)
-            .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })?;
+            .ok_or(GramianError::ThroughMarker { sample: j, time: horizon.time(j) })?;
         let weight = simpson_weight(j, last, h);
         if flat_position {
-            add_kronecker(&mut quadrature, &powers::<NE>(traj.horizon.time(j) - tf, K), &w.map(|x| x.re), weight);
+            add_kronecker(&mut quadrature, &powers::<NE>(horizon.time(j) - tf, K), &w.map(|x| x.re), weight);
         } else {
             quadrature += congruence(&factor(j), &w.map(|x| x.re)) * weight;
         }
@@ -258,13 +267,13 @@ where
     }
 
     // the end-point maps: dual matrices, their values, and the Gramian in f64
-    let j0 = model.eta_jacobian(&traj.eta(0));
+    let j0 = model.eta_jacobian(&eta_first);
     let j0_value = j0.map(|x| x.re);
     let prior_eta = congruence(&j0_value, &info.extended_prior);
-    let phi = transition(model, traj, method);
+    let phi = transition(model, tf, (&eta_last, &v_last, &final_state), method);
     let phi_value = phi.map(|x| x.re);
     let m = congruence(&phi_value, &prior_eta) + quadrature;
-    let d = model.eta_jacobian_inverse(&traj.extended_state[last]);
+    let d = model.eta_jacobian_inverse(&final_state);
     let d_value = d.map(|x| x.re);
     let g = congruence(&d_value, &m).fixed_view::<N, N>(0, 0).into_owned();
     if g.iter().any(|x| !x.is_finite()) {
@@ -290,7 +299,7 @@ where
 
     for (j, w) in measurement.iter().enumerate() {
         let weights = if flat_position {
-            kronecker_weights(&s_eta, &powers::<NE>(traj.horizon.time(j) - tf, K)) * simpson_weight(j, last, h)
+            kronecker_weights(&s_eta, &powers::<NE>(horizon.time(j) - tf, K)) * simpson_weight(j, last, h)
         } else {
             let l = factor(j);
             l * s_eta * l.transpose() * simpson_weight(j, last, h)
@@ -299,7 +308,8 @@ where
         for (c, x) in weights.iter().zip(w.iter()) {
             dp += derivative_of(x) * *c;
         }
-        gradient += derivative_of(&traj.state[j][0]) * dp[0] + derivative_of(&traj.state[j][1]) * dp[1];
+        let position = traj.position(j);
+        gradient += derivative_of(&position[0]) * dp[0] + derivative_of(&position[1]) * dp[1];
     }
     Ok((spectrum, gradient))
 }

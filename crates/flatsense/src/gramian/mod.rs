@@ -81,6 +81,12 @@ pub enum GramianError {
         /// the method
         method: Method,
     },
+    /// A partial trajectory lacks the states of a sample the Gramian needs.
+    #[error("the partial trajectory holds no state at sample {sample}")]
+    Unsampled {
+        /// half-step sample index
+        sample: usize,
+    },
 }
 
 /// What every Gramian needs besides the trajectory: the sensor and the priors.

@@ -83,6 +83,13 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
         SVector::<T, 2>::new(qe[0], qe[1])
     }
 
+    /// Whether the sensed position is the flat output itself (`position_of_eta(eta)` returns
+    /// `eta[0..2]`, bit for bit): then a gradient pass that needs only the positions reads them
+    /// from the jets' values (both shipped robots; checked in `tests/flat_roundtrip.rs`).
+    fn flat_output_is_position(&self) -> bool {
+        false
+    }
+
     /// Indices of state components that are angles (wrapped when errors are measured).
     fn angle_components(&self) -> &'static [usize] {
         &[]

@@ -115,6 +115,10 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         SVector::<T, 2>::new(eta[0], eta[1])
     }
 
+    fn flat_output_is_position(&self) -> bool {
+        true
+    }
+
     /// The margin is `f`, input 0.
     fn margin_input(&self) -> Option<usize> {
         Some(0)

@@ -51,6 +51,10 @@ impl FlatSystem<3, 2, 4> for Unicycle {
         SVector::<T, 2>::new(eta[0], eta[1])
     }
 
+    fn flat_output_is_position(&self) -> bool {
+        true
+    }
+
     /// The margin is `v`, input 0.
     fn margin_input(&self) -> Option<usize> {
         Some(0)

@@ -12,7 +12,7 @@ use crate::objective::{Spectrum, spectrum};
 use crate::problem::{ConstraintKind, Problem};
 use crate::real::{Grad, derivative_of, unit};
 use crate::timing::JetTangents;
-use crate::trajectory::{Sampler, Trajectory};
+use crate::trajectory::{PartialTrajectory, Sampler, Trajectory};
 use nalgebra::SVector;
 use std::any::Any;
 
@@ -33,6 +33,9 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     kinds: Vec<(ConstraintKind, usize)>,
     /// the Jacobian rows selected in the last [`Self::evaluate_with_selected_rows`]
     rows: Vec<usize>,
+    /// the samples whose states those rows (and the objective's end points) need, for a partial
+    /// pass
+    wanted: Vec<usize>,
 }
 
 /// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
@@ -50,6 +53,8 @@ struct PassBuffer<const W: usize, const N: usize, const K: usize, const NE: usiz
     x: Vec<Grad<W>>,
     points: Vec<SVector<Grad<W>, K>>,
     trajectory: Trajectory<Grad<W>, N, K, NE>,
+    /// the dual trajectory of a partial pass
+    partial: PartialTrajectory<Grad<W>, N, K, NE>,
     /// the jets' derivative parts, reused while the seeds do not change
     kept: JetTangents<W, K>,
 }
@@ -82,6 +87,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             adjoint: CoefficientSensitivities::default(),
             kinds: problem.constraint_kinds(),
             rows: Vec::new(),
+            wanted: Vec::new(),
         }
     }
 
@@ -188,6 +194,11 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         gradient: &mut [f64],
         rows: &mut Rows<'_>,
     ) -> Result<Spectrum, Error> {
+        if let Rows::Selected { select, jacobian } = rows
+            && self.problem.partial_passes(self.method)
+        {
+            return self.partial_pass::<W>(x, offset, gradient, &mut **select, jacobian);
+        }
         let n = x.len();
         let buf = self.passes.get::<W>();
         buf.x.clear();
@@ -201,15 +212,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         let values = &mut self.constraints;
         values.clear();
         let mut finite = true;
-        // an element loop: `copy_from_slice` of a run-time length is a `memmove` call, which cost
-        // ~7 % of a unicycle gradient evaluation at ~1800 rows; the finiteness check rides along
-        // (a second pass over the Jacobian cost ~2 %)
-        let mut write = |out: &mut [f64], c: &Grad<W>| {
-            for (o, v) in out.iter_mut().zip(derivative_of(c).iter()) {
-                *o = *v;
-                finite &= v.is_finite();
-            }
-        };
+        let mut write = |out: &mut [f64], c: &Grad<W>| finite &= write_derivative(out, c);
         match rows {
             Rows::All(jacobian) => {
                 self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
@@ -240,6 +243,77 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         }
         Ok(s)
     }
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'_, M, N, K, NE> {
+    /// A pass of [`Self::evaluate_with_selected_rows`] for an objective that reads only the
+    /// positions and the end points ([`Problem::partial_passes`]): the values in `f64`
+    /// (states and constraints at every sample; on the first pass, the rows are selected from
+    /// them), then the dual jets and positions at every sample and the dual states only at the
+    /// end points and at the samples of the selected rows that read more than the position. The
+    /// same numbers as a full pass (the quadrotor's 164 block maxima need the thrust and torque at
+    /// ~80 of its 201 samples).
+    fn partial_pass<const W: usize>(
+        &mut self,
+        x: &[f64],
+        offset: usize,
+        gradient: &mut [f64],
+        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
+        jacobian: &mut [f64],
+    ) -> Result<Spectrum, Error> {
+        let n = x.len();
+        let problem = self.problem;
+        if offset == 0 {
+            self.decision.control_points(problem, x, &mut self.points);
+            self.sampler.sample(&problem.model, &self.points, &mut self.trajectory)?;
+            problem.constraints(&self.trajectory, &mut self.constraints);
+            check_finite(&self.constraints)?;
+            select(&self.constraints, &mut self.rows);
+            self.wanted.clear();
+            self.wanted.extend([0, self.trajectory.last()]);
+            let needed = self.rows.iter().map(|&i| self.kinds[i]).filter(|k| Problem::<M, N, K, NE>::needs_states(k.0));
+            self.wanted.extend(needed.map(|k| k.1));
+            self.wanted.sort_unstable();
+            self.wanted.dedup();
+        }
+        let buf = self.passes.get::<W>();
+        buf.x.clear();
+        buf.x.extend(x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))));
+        self.decision.control_points(problem, &buf.x, &mut buf.points);
+        let (model, reference) = (&problem.model, &self.trajectory);
+        self.sampler.sample_partial(model, &buf.points, &mut buf.kept, reference, &self.wanted, &mut buf.partial)?;
+        let unsupported = || Error::Invalid { field: "method".into(), message: "reads more than the positions".into() };
+        let (s, d) = problem
+            .partial_objective_gradient(self.method, &buf.partial, &mut self.adjoint)
+            .ok_or_else(unsupported)??;
+        let seeded = W.min(n - offset);
+        gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
+        let mut finite = true;
+        for (k, &i) in self.rows.iter().enumerate() {
+            let (kind, sample) = self.kinds[i];
+            let missing =
+                || Error::Invalid { field: "constraint".into(), message: format!("{i} has no sampled state") };
+            let c = problem.partial_constraint_at(&buf.partial, kind, sample).ok_or_else(missing)?;
+            finite &= write_derivative(&mut jacobian[k * n + offset..k * n + offset + seeded], &c);
+        }
+        if !finite {
+            check_finite(jacobian)?;
+        }
+        Ok(s)
+    }
+}
+
+/// Writes the derivative parts of `c` into `out` (its length of them); false if one is not
+/// finite. An element loop: `copy_from_slice` of a run-time length is a `memmove` call, which cost
+/// ~7 % of a unicycle gradient evaluation at ~1800 rows; the finiteness check rides along (a
+/// second pass over the Jacobian cost ~2 %).
+fn write_derivative<const W: usize>(out: &mut [f64], c: &Grad<W>) -> bool {
+    let mut finite = true;
+    for (o, v) in out.iter_mut().zip(derivative_of(c).iter()) {
+        *o = *v;
+        finite &= v.is_finite();
+    }
+    finite
 }
 
 /// Which constraint Jacobian rows a gradient evaluation writes.
