@@ -252,7 +252,15 @@ fn check_selected_rows<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, 
         let s = evaluator
             .evaluate_with_selected_rows(&x, &mut selected_gradient, &mut select, &mut selected)
             .expect("regular");
-        assert_eq!((s.mu_norm, s.lambda_min), (full.mu_norm, full.lambda_min), "{case} {method}");
+        // the objective of a partial pass is that of `evaluate` (the f64 Gramian), bit for bit;
+        // a full pass's is the dual Gramian's value part, the same to rounding amplified by the
+        // Gramian's conditioning (1.5e-10 relative on this quadrotor path, cond(G) ~1e7)
+        let value = Evaluator::new(problem, method).evaluate(&x).expect("regular");
+        let expected = if evaluator.values_match_selected_rows() { value } else { full };
+        assert_eq!((s.mu_norm, s.lambda_min), (expected.mu_norm, expected.lambda_min), "{case} {method}");
+        let close = (value.mu_norm - full.mu_norm).abs() <= 1e-8 * full.mu_norm;
+        assert!(close, "{case} {method}: {} vs {}", value.mu_norm, full.mu_norm);
+        assert_eq!(evaluator.values_match_selected_rows(), case == "quadrotor" && method == Method::AsFl);
         assert_eq!(selected_gradient, gradient, "{case} {method}");
         let differ: Vec<(usize, f64, f64)> = (0..m)
             .filter(|&i| seen[i].to_bits() != values[i].to_bits())
@@ -277,7 +285,7 @@ fn check_selected_rows<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, 
                 rows.push((0..m).fold(0, |a, i| if v[i] > v[a] { i } else { a }));
             };
             let s = fresh.evaluate_with_selected_rows(&x, &mut again_gradient, &mut pick, &mut again).expect("regular");
-            assert_eq!((s.mu_norm, s.lambda_min), (full.mu_norm, full.lambda_min), "{case} {method} {round}");
+            assert_eq!((s.mu_norm, s.lambda_min), (expected.mu_norm, expected.lambda_min), "{case} {method} {round}");
             assert_eq!(again_gradient, gradient, "{case} {method} {round}");
             assert_eq!(fresh.constraints(), &values[..], "{case} {method} {round}");
             assert_eq!(again, selected, "{case} {method} {round}");
@@ -483,5 +491,88 @@ fn an_initial_guess_that_disagrees_with_the_start_names_the_control_point() {
         let o = problem.plan(Method::AsFl, InitialGuess::Points(&rows)).expect("agrees with the start");
         assert_eq!(o.initial_guess.len(), rows.len());
         assert!(o.max_violation <= CONSTRAINT_TOLERANCE, "{}", o.max_violation);
+    }
+}
+
+/// Problem 1 over an [`Evaluator`] (what `plan` hands the solver), optionally refusing lazy
+/// values, so that a solve with values alone at SLSQP's line-search points can be compared with
+/// one that computes the derivatives everywhere.
+struct Problem1<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
+    evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
+    lazy: bool,
+    /// evaluations without derivatives
+    plain: usize,
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> flatsense::plan::Nlp
+    for Problem1<'_, '_, M, N, K, NE>
+{
+    fn dimension(&self) -> usize {
+        self.evaluator.decision().len()
+    }
+    fn constraint_count(&self) -> usize {
+        self.evaluator.constraint_count()
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.evaluator.decision().lower.clone(), self.evaluator.decision().upper.clone())
+    }
+    fn evaluate(&mut self, x: &[f64], c: &mut [f64], d: Option<(&mut [f64], &mut [f64])>) -> Result<f64, String> {
+        let s = match d {
+            Some((g, j)) => self.evaluator.evaluate_with_gradient(x, g, j),
+            None => {
+                self.plain += 1;
+                self.evaluator.evaluate(x)
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        c.copy_from_slice(self.evaluator.constraints());
+        Ok(s.mu_norm)
+    }
+    fn evaluate_selected(
+        &mut self,
+        x: &[f64],
+        c: &mut [f64],
+        gradient: &mut [f64],
+        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
+        jacobian: &mut [f64],
+    ) -> Result<f64, String> {
+        let s = self.evaluator.evaluate_with_selected_rows(x, gradient, select, jacobian).map_err(|e| e.to_string())?;
+        c.copy_from_slice(self.evaluator.constraints());
+        Ok(s.mu_norm)
+    }
+    fn values_match_selected(&self) -> bool {
+        self.lazy && self.evaluator.values_match_selected_rows()
+    }
+}
+
+/// The quadrotor's AS-FL solves with block maxima evaluate values alone where SLSQP asks for no
+/// derivatives (`Nlp::values_match_derivatives`) and end exactly where solves that compute the
+/// derivatives at every point end: the same points, objectives, statuses and evaluation counts.
+#[test]
+fn values_alone_at_line_search_points_change_no_solve() {
+    let problem = quadrotor_problem();
+    let solver = NloptSolver { settings: problem.solver.clone() };
+    let blocks = problem.constraint_blocks(problem.solver.block_samples);
+    for index in 0..3 {
+        let x0 = problem.initial_decision(InitialGuess::Random { seed: 1, index }).expect("a random start");
+        let (mut outcomes, mut plain) = (Vec::new(), Vec::new());
+        for lazy in [true, false] {
+            let mut evaluator = Evaluator::new(&problem, Method::AsFl);
+            let mut inner = Problem1 { evaluator: &mut evaluator, lazy, plain: 0 };
+            let mut nlp = flatsense::plan::blocks::BlockMaxima::new(&mut inner, blocks.clone());
+            assert_eq!(flatsense::plan::Nlp::values_match_derivatives(&nlp), lazy);
+            let mut o = flatsense::plan::NlpSolver::solve(&solver, &mut nlp, &x0);
+            o.seconds = 0.0;
+            outcomes.push(o);
+            plain.push(inner.plain);
+        }
+        assert_eq!(outcomes[0], outcomes[1], "start {index}");
+        // the lazy solve evaluated some points without derivatives, the other none
+        assert!(plain[0] > 0 && plain[1] == 0, "start {index}: {plain:?}");
+        assert!(
+            outcomes[0].evaluations > 10 && outcomes[0].status == Status::Converged,
+            "start {index}: {:?}",
+            outcomes[0]
+        );
     }
 }

@@ -48,6 +48,10 @@ impl Nlp for BlockMaxima<'_> {
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
         self.inner.bounds()
     }
+    /// The values alone come from the inner values alone, the derivatives from its selected rows.
+    fn values_match_derivatives(&self) -> bool {
+        self.inner.values_match_selected()
+    }
     /// The inner problem writes the Jacobian rows of the blocks' largest entries only
     /// ([`Nlp::evaluate_selected`]): one row in ~10 of the ~1800.
     fn evaluate(

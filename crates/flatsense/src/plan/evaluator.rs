@@ -36,6 +36,9 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     /// the samples whose states those rows (and the objective's end points) need, for a partial
     /// pass
     wanted: Vec<usize>,
+    /// the point of the last [`Self::evaluate`] with its result, while `trajectory` and
+    /// `constraints` still hold its values (a partial pass at the same point reuses them)
+    valued: Option<(Vec<f64>, Spectrum)>,
 }
 
 /// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
@@ -88,6 +91,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             kinds: problem.constraint_kinds(),
             rows: Vec::new(),
             wanted: Vec::new(),
+            valued: None,
         }
     }
 
@@ -130,13 +134,28 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
 
     /// `||G||_mu` and `lambda_min` at `x`, and the constraint values (see [`Self::constraints`]).
     pub fn evaluate(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
+        if let Some((at, s)) = &self.valued
+            && at.as_slice() == x
+        {
+            return Ok(*s);
+        }
+        self.valued = None;
         self.decision.control_points(self.problem, x, &mut self.points);
         self.sampler.sample(&self.problem.model, &self.points, &mut self.trajectory)?;
         let g = self.problem.gramian(self.method, &self.trajectory)?;
         let s = spectrum(&g, self.problem.mu)?;
         self.problem.constraints(&self.trajectory, &mut self.constraints);
         check_finite(&self.constraints)?;
+        self.valued = Some((x.to_vec(), s));
         Ok(s)
+    }
+
+    /// Whether [`Self::evaluate`] gives the values of [`Self::evaluate_with_selected_rows`] bit for
+    /// bit, so that a solver may ask for values alone at some points (its line searches' trial
+    /// points) and for the derivatives later: true when the selected-rows passes are partial
+    /// ([`Problem::partial_passes`]), whose values are those of `evaluate`.
+    pub fn values_match_selected_rows(&self) -> bool {
+        self.problem.partial_passes(self.method)
     }
 
     /// Like [`Self::evaluate`], also writing the objective gradient (`n`) and the constraint
@@ -200,6 +219,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             return self.partial_pass::<W>(x, offset, gradient, &mut **select, jacobian);
         }
         let n = x.len();
+        self.valued = None;
         let buf = self.passes.get::<W>();
         buf.x.clear();
         buf.x.extend(x.iter().enumerate().map(|(i, &v)| unit::<W>(v, i.wrapping_sub(offset).min(W))));
@@ -247,12 +267,13 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
 
 impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'_, M, N, K, NE> {
     /// A pass of [`Self::evaluate_with_selected_rows`] for an objective that reads only the
-    /// positions and the end points ([`Problem::partial_passes`]): the values in `f64`
-    /// (states and constraints at every sample; on the first pass, the rows are selected from
-    /// them), then the dual jets and positions at every sample and the dual states only at the
-    /// end points and at the samples of the selected rows that read more than the position. The
-    /// same numbers as a full pass (the quadrotor's 164 block maxima need the thrust and torque at
-    /// ~80 of its 201 samples).
+    /// positions and the end points ([`Problem::partial_passes`]): the values of
+    /// [`Self::evaluate`] (states and constraints at every sample, the objective by the `f64`
+    /// Gramian; on the first pass, the rows are selected from them), then the dual jets and
+    /// positions at every sample and the dual states only at the end points and at the samples
+    /// of the selected rows that read more than the position (the quadrotor's 164 block maxima
+    /// need the thrust and torque at ~60 of its 201 samples): the gradient and rows of a full
+    /// pass bit for bit.
     fn partial_pass<const W: usize>(
         &mut self,
         x: &[f64],
@@ -264,10 +285,9 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
         let n = x.len();
         let problem = self.problem;
         if offset == 0 {
-            self.decision.control_points(problem, x, &mut self.points);
-            self.sampler.sample(&problem.model, &self.points, &mut self.trajectory)?;
-            problem.constraints(&self.trajectory, &mut self.constraints);
-            check_finite(&self.constraints)?;
+            // the values of `evaluate` (the objective too: the dual pass below gives only its
+            // gradient), perhaps already computed at this point
+            self.evaluate(x)?;
             select(&self.constraints, &mut self.rows);
             self.wanted.clear();
             self.wanted.extend([0, self.trajectory.last()]);
@@ -283,7 +303,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
         let (model, reference) = (&problem.model, &self.trajectory);
         self.sampler.sample_partial(model, &buf.points, &mut buf.kept, reference, &self.wanted, &mut buf.partial)?;
         let unsupported = || Error::Invalid { field: "method".into(), message: "reads more than the positions".into() };
-        let (s, d) = problem
+        let (_, d) = problem
             .partial_objective_gradient(self.method, &buf.partial, &mut self.adjoint)
             .ok_or_else(unsupported)??;
         let seeded = W.min(n - offset);
@@ -299,7 +319,8 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
         if !finite {
             check_finite(jacobian)?;
         }
-        Ok(s)
+        let lost = || Error::Invalid { field: "evaluation".into(), message: "lost its values".into() };
+        self.valued.as_ref().map(|v| v.1).ok_or_else(lost)
     }
 }
 

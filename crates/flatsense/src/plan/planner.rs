@@ -92,6 +92,9 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> N
     fn constraint_scales(&self) -> Option<Vec<f64>> {
         self.screened.then(|| self.evaluator.problem().constraint_scales())
     }
+    fn values_match_selected(&self) -> bool {
+        self.evaluator.values_match_selected_rows()
+    }
 }
 
 fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {

@@ -54,6 +54,19 @@ pub trait Nlp {
     fn constraint_scales(&self) -> Option<Vec<f64>> {
         None
     }
+    /// Whether [`Self::evaluate`] without derivatives gives bit for bit the values (objective and
+    /// constraints) of an evaluation with them, so that a solver may evaluate the values alone
+    /// where it asks for no derivatives (SLSQP's line-search trial points, half of which it
+    /// rejects) and the derivatives later at the same point. False by default.
+    fn values_match_derivatives(&self) -> bool {
+        false
+    }
+    /// Whether [`Self::evaluate`] without derivatives gives bit for bit the values of
+    /// [`Self::evaluate_selected`] (for an adaptor that differentiates through it). False by
+    /// default.
+    fn values_match_selected(&self) -> bool {
+        false
+    }
 }
 
 /// Constraints with `g_i < -SCREENING * scale_i` at the current point are left out of the
@@ -106,21 +119,33 @@ struct Shared<'a> {
     message: Option<String>,
     cached_x: Vec<f64>,
     cached: Option<f64>,
+    /// whether the cached point's gradient and Jacobian were computed
+    cached_derivatives: bool,
+    /// evaluate values alone where NLopt asks for no derivatives ([`Nlp::values_match_derivatives`])
+    lazy: bool,
     /// objective scale `1 / |f(x0)|`: SLSQP starts from an identity Hessian, so an unscaled
     /// objective of ~100 with gradients of ~10 per metre would first jump ~10 m
     scale: f64,
 }
 
 impl Shared<'_> {
-    /// Evaluates at `x` unless it is the cached point; records the best feasible point.
-    fn at(&mut self, x: &[f64]) -> Option<f64> {
-        if self.cached_x.as_slice() == x {
+    /// Evaluates at `x` (with the derivatives when `derivatives` or when values alone could round
+    /// differently) unless the cached point has what is asked; records the best feasible point.
+    /// A point counts as one evaluation, whether its derivatives come at once or later.
+    fn at(&mut self, x: &[f64], derivatives: bool) -> Option<f64> {
+        let needed = derivatives || !self.lazy;
+        let same = self.cached_x.as_slice() == x;
+        if same && (self.cached_derivatives || !needed || self.cached.is_none()) {
             return self.cached;
         }
-        self.cached_x.clear();
-        self.cached_x.extend_from_slice(x);
-        self.evaluations += 1;
-        let result = self.nlp.evaluate(x, &mut self.constraints, Some((&mut self.gradient, &mut self.jacobian)));
+        if !same {
+            self.cached_x.clear();
+            self.cached_x.extend_from_slice(x);
+            self.evaluations += 1;
+        }
+        self.cached_derivatives = needed;
+        let derivatives = needed.then_some((&mut self.gradient[..], &mut self.jacobian[..]));
+        let result = self.nlp.evaluate(x, &mut self.constraints, derivatives);
         self.cached = match result {
             Ok(f) => {
                 let violation = self.constraints.iter().fold(0.0f64, |a, &c| a.max(c));
@@ -261,6 +286,7 @@ impl NloptSolver {
         let mw = working.len();
         let (lower, upper) = nlp.bounds();
         let tolerance = self.settings.constraint_tolerance.max(1e-12);
+        let lazy = nlp.values_match_derivatives();
         let shared = RefCell::new(Shared {
             nlp,
             // a point counts as feasible (for the best point returned) within the library's
@@ -274,13 +300,15 @@ impl NloptSolver {
             message: None,
             cached_x: Vec::new(),
             cached: None,
+            cached_derivatives: false,
+            lazy,
             scale: 1.0,
         });
         // NLopt minimises -f; a point that cannot be evaluated returns +inf, which SLSQP's line
         // search rejects.
         let objective = |x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| -> f64 {
             let mut s = s.borrow_mut();
-            let value = s.at(x);
+            let value = s.at(x, grad.is_some());
             if let Some(g) = grad {
                 match value {
                     Some(_) => {
@@ -294,7 +322,7 @@ impl NloptSolver {
         };
         let constraint = |out: &mut [f64], x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| {
             let mut s = s.borrow_mut();
-            let ok = s.at(x).is_some();
+            let ok = s.at(x, grad.is_some()).is_some();
             if ok {
                 for (o, &i) in out.iter_mut().zip(working) {
                     *o = s.constraints[i];
@@ -320,7 +348,7 @@ impl NloptSolver {
         let initial_objective = {
             let mut s = shared.borrow_mut();
             s.scale = scale.unwrap_or(1.0);
-            s.at(&x).unwrap_or(f64::NAN)
+            s.at(&x, false).unwrap_or(f64::NAN)
         };
         // setting options only fails on invalid arguments, which validated settings exclude
         let _ = opt.set_lower_bounds(&lower);
@@ -345,7 +373,7 @@ impl NloptSolver {
         drop(opt);
         let mut s = shared.into_inner();
         // the solver's final point, if feasible and better, else the best feasible point seen
-        let final_feasible = s.at(&x).is_some() && s.constraints.iter().all(|&c| c <= s.tolerance);
+        let final_feasible = s.at(&x, false).is_some() && s.constraints.iter().all(|&c| c <= s.tolerance);
         let end_constraints = if s.cached.is_some() { s.constraints.clone() } else { Vec::new() };
         let (status, x, objective, max_violation) = match (result, s.best.take()) {
             (Ok((state, _)), Some((bx, bf, bv))) => {
