@@ -71,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // the rows the planner hands NLopt: all of them, or the block maxima (screening is not
         // traced: this adaptor has no constraint scales)
         let o = if p.solver.constraint_rows == flatsense::scenario::ConstraintRows::Blocks {
-            let blocks = p.constraint_blocks(p.solver.block_samples);
+            let blocks = p.solver_blocks();
             solver.solve(&mut flatsense::plan::blocks::BlockMaxima::new(&mut logged, blocks), &x0)
         } else {
             solver.solve(&mut logged, &x0)

@@ -435,20 +435,29 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// `solver.constraint_rows = "blocks"` hands the solver the maximum of. A quantity is a state
     /// or input component with both sides of its bound (they cannot both be near active within a
     /// few samples), the singularity margin joining the input it equals
-    /// ([`FlatSystem::margin_input`]); fewer rows mean less least-squares work in SLSQP.
-    pub fn constraint_blocks(&self, samples: usize) -> Vec<Vec<usize>> {
-        let samples = samples.max(1);
+    /// ([`FlatSystem::margin_input`]); fewer rows mean less least-squares work in SLSQP. A
+    /// state-box quantity takes blocks of `state_samples` samples.
+    pub fn constraint_blocks(&self, samples: usize, state_samples: usize) -> Vec<Vec<usize>> {
+        let (samples, state_samples) = (samples.max(1), state_samples.max(1));
         let mut blocks: Vec<Vec<usize>> = Vec::new();
         let mut index = std::collections::HashMap::new();
         for (i, (kind, sample)) in self.constraint_kinds().into_iter().enumerate() {
             let quantity = self.constrained_quantity(kind);
-            let block = *index.entry((quantity, sample / samples)).or_insert_with(|| {
+            let length = if matches!(quantity, ConstraintKind::StateLower(_)) { state_samples } else { samples };
+            let block = *index.entry((quantity, sample / length)).or_insert_with(|| {
                 blocks.push(Vec::new());
                 blocks.len() - 1
             });
             blocks[block].push(i);
         }
         blocks
+    }
+
+    /// [`Self::constraint_blocks`] with the scenario's `solver.block_samples` and
+    /// `solver.state_block_samples` (what the planner hands SLSQP).
+    pub fn solver_blocks(&self) -> Vec<Vec<usize>> {
+        let samples = self.solver.block_samples;
+        self.constraint_blocks(samples, self.solver.state_block_samples.unwrap_or(samples))
     }
 
     /// The quantity a constraint of `kind` bounds, named by one of its kinds (see

@@ -170,34 +170,39 @@ fn quadrotor_optima_are_feasible_start_at_q0_and_improve_on_the_start() {
 }
 
 /// `solver.constraint_rows = "blocks"` groups the constraints by kind into runs of consecutive
-/// samples: a partition, one kind per block, at most `block_samples` samples, all of a kind's
-/// samples covered.
+/// samples: a partition, one kind per block, at most `block_samples` samples (a state-box
+/// quantity: `state_block_samples`), all of a kind's samples covered.
 fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     case: &str,
     problem: &Problem<M, N, K, NE>,
     quantities_per_sample: usize,
+    state_quantities: usize,
 ) {
     let kinds = problem.constraint_kinds();
     let samples = problem.horizon.samples();
     let per_sample = kinds.iter().filter(|(_, s)| *s == 0).count();
-    for size in [1, 2, 5, 7, samples, samples + 3] {
-        let label = format!("{case}, block size {size}");
-        let blocks = problem.constraint_blocks(size);
+    for (size, state_size) in [(1, 1), (2, 2), (5, 5), (7, 7), (samples, samples), (samples + 3, 1), (5, 15), (3, 2)] {
+        let label = format!("{case}, block sizes {size} / {state_size}");
+        let blocks = problem.constraint_blocks(size, state_size);
         let mut seen = vec![0; kinds.len()];
         for block in &blocks {
             assert!(!block.is_empty(), "{label}: an empty block");
             let (kind, first) = kinds[block[0]];
             let quantity = problem.constrained_quantity(kind);
-            assert!(first % size == 0 || kind == ConstraintKind::CurveLength, "{label}: starts at sample {first}");
+            let length = if matches!(quantity, ConstraintKind::StateLower(_)) { state_size } else { size };
+            assert!(first % length == 0 || kind == ConstraintKind::CurveLength, "{label}: starts at sample {first}");
             for &i in block {
                 seen[i] += 1;
                 let (k, sample) = kinds[i];
                 assert_eq!(problem.constrained_quantity(k), quantity, "{label}: block {block:?} mixes quantities");
-                assert!(sample >= first && sample < first + size, "{label}: block {block:?} spans sample {sample}");
+                assert!(sample >= first && sample < first + length, "{label}: block {block:?} spans sample {sample}");
             }
         }
         assert!(seen.iter().all(|&c| c == 1), "{label}: not a partition");
-        let expected = quantities_per_sample * samples.div_ceil(size) + (kinds.len() - per_sample * samples);
+        let inputs = quantities_per_sample - state_quantities;
+        let expected = inputs * samples.div_ceil(size)
+            + state_quantities * samples.div_ceil(state_size)
+            + (kinds.len() - per_sample * samples);
         assert_eq!(blocks.len(), expected, "{label}");
     }
 }
@@ -208,12 +213,15 @@ fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
 /// omega; the quadrotor's x, y, thrust (with the margin f >= f_min), torque.
 #[test]
 fn constraint_blocks_partition_the_constraints_by_quantity_and_consecutive_samples() {
-    check_blocks("unicycle", &unicycle_problem(), 4);
-    check_blocks("quadrotor", &quadrotor_problem(), 4);
+    check_blocks("unicycle", &unicycle_problem(), 4, 2);
+    check_blocks("quadrotor", &quadrotor_problem(), 4, 2);
     // without input bounds the margin is a quantity of its own
     let mut problem = quadrotor_problem();
     problem.input_bounds.clear();
-    check_blocks("quadrotor without input bounds", &problem, 3);
+    check_blocks("quadrotor without input bounds", &problem, 3, 2);
+    // the shipped quadrotor's rows: x and y in blocks of 15, thrust and torque in blocks of 5
+    let problem = quadrotor_problem();
+    assert_eq!(problem.solver_blocks().len(), 2 * 201usize.div_ceil(15) + 2 * 201usize.div_ceil(5));
 }
 
 /// The selected-rows gradient evaluation (what `blocks` uses) writes exactly the rows of the full
@@ -552,7 +560,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> f
 fn values_alone_at_line_search_points_change_no_solve() {
     let problem = quadrotor_problem();
     let solver = NloptSolver { settings: problem.solver.clone() };
-    let blocks = problem.constraint_blocks(problem.solver.block_samples);
+    let blocks = problem.solver_blocks();
     for index in 0..3 {
         let x0 = problem.initial_decision(InitialGuess::Random { seed: 1, index }).expect("a random start");
         let (mut outcomes, mut plain) = (Vec::new(), Vec::new());

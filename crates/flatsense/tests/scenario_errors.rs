@@ -115,6 +115,7 @@ fn omitted_tables_take_their_defaults_and_are_written_out_resolved() {
     assert_eq!(minimal.solver.max_iterations, 300);
     assert_eq!(minimal.solver.constraint_rows, ConstraintRows::Screened);
     assert_eq!(minimal.solver.block_samples, 5);
+    assert_eq!(minimal.solver.state_block_samples, None);
     assert_eq!(minimal.information.mu, 10.0);
     assert_eq!((minimal.random.step, minimal.random.max_attempts), (3.0, 20_000));
     assert_eq!(minimal.experiment.paths, None);
@@ -390,6 +391,8 @@ fn every_other_invalid_value_names_its_field_and_value() {
         on_unicycle("solver.algorithm", "newton", "unknown variant `newton`"),
         on_unicycle("solver.constraint_rows", "some", "unknown variant `some`"),
         on_unicycle("solver.block_samples", 0, "solver.block_samples = 0 must be at least 1"),
+        on_quadrotor("solver.state_block_samples", 0, "solver.state_block_samples = 0 must be at least 1"),
+        on_unicycle("solver.state_block_samples", -3, "-3"),
         on_unicycle("random.step", 0.0, "random.step = 0 must be positive"),
         on_unicycle("random.max_attempts", 0, "random.max_attempts = 0 must be at least 1"),
         on_unicycle("experiment.runs", 0, "experiment.runs = 0 must be at least 1"),

@@ -119,7 +119,7 @@ where
     let outcome: SolveOutcome = match handling {
         ConstraintRows::Screened | ConstraintRows::All => solver.solve(&mut nlp, x0),
         ConstraintRows::Blocks => {
-            let blocks = problem.constraint_blocks(problem.solver.block_samples);
+            let blocks = problem.solver_blocks();
             solver.solve(&mut BlockMaxima::new(&mut nlp, blocks), x0)
         }
     };

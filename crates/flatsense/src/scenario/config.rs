@@ -341,6 +341,10 @@ pub struct SolverConfig {
     pub constraint_rows: ConstraintRows,
     /// Consecutive samples per block of `constraint_rows = "blocks"` (count), default 5.
     pub block_samples: usize,
+    /// Consecutive samples per block of a state-box quantity (count), default `block_samples`:
+    /// a slowly varying position can take longer blocks, fewer rows for SLSQP's least squares.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub state_block_samples: Option<usize>,
 }
 
 impl Default for SolverConfig {
@@ -354,6 +358,7 @@ impl Default for SolverConfig {
             constraint_tolerance: 1e-7,
             constraint_rows: ConstraintRows::default(),
             block_samples: 5,
+            state_block_samples: None,
         }
     }
 }

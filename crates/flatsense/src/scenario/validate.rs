@@ -298,6 +298,9 @@ impl Scenario {
         positive("solver.max_seconds", solver.max_seconds)?;
         at_least_one("solver.max_iterations", solver.max_iterations)?;
         at_least_one("solver.block_samples", solver.block_samples)?;
+        if let Some(samples) = solver.state_block_samples {
+            at_least_one("solver.state_block_samples", samples)?;
+        }
         positive("random.step", self.random.step)?;
         at_least_one("random.max_attempts", self.random.max_attempts)
     }
