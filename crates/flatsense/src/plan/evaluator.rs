@@ -36,9 +36,10 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
     /// the samples whose states those rows (and the objective's end points) need, for a partial
     /// pass
     wanted: Vec<usize>,
-    /// the point of the last [`Self::evaluate`] with its result, while `trajectory` and
-    /// `constraints` still hold its values (a partial pass at the same point reuses them)
-    valued: Option<(Vec<f64>, Spectrum)>,
+    /// the result of the last [`Self::evaluate`] while `trajectory` and `constraints` still hold
+    /// its values, at the point `valued_at` (a partial pass at the same point reuses them)
+    valued: Option<Spectrum>,
+    valued_at: Vec<f64>,
 }
 
 /// Work memory of the gradient passes, one set per dual width (allocated on first use, reused).
@@ -92,6 +93,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
             rows: Vec::new(),
             wanted: Vec::new(),
             valued: None,
+            valued_at: Vec::new(),
         }
     }
 
@@ -134,11 +136,6 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
 
     /// `||G||_mu` and `lambda_min` at `x`, and the constraint values (see [`Self::constraints`]).
     pub fn evaluate(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
-        if let Some((at, s)) = &self.valued
-            && at.as_slice() == x
-        {
-            return Ok(*s);
-        }
         self.valued = None;
         self.decision.control_points(self.problem, x, &mut self.points);
         self.sampler.sample(&self.problem.model, &self.points, &mut self.trajectory)?;
@@ -146,8 +143,18 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
         let s = spectrum(&g, self.problem.mu)?;
         self.problem.constraints(&self.trajectory, &mut self.constraints);
         check_finite(&self.constraints)?;
-        self.valued = Some((x.to_vec(), s));
+        self.valued = Some(s);
+        self.valued_at.clear();
+        self.valued_at.extend_from_slice(x);
         Ok(s)
+    }
+
+    /// [`Self::evaluate`], or its result kept from the last call if that was at `x`.
+    fn values_at(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
+        match self.valued {
+            Some(s) if self.valued_at == x => Ok(s),
+            _ => self.evaluate(x),
+        }
     }
 
     /// Whether [`Self::evaluate`] gives the values of [`Self::evaluate_with_selected_rows`] bit for
@@ -287,7 +294,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
         if offset == 0 {
             // the values of `evaluate` (the objective too: the dual pass below gives only its
             // gradient), perhaps already computed at this point
-            self.evaluate(x)?;
+            self.values_at(x)?;
             select(&self.constraints, &mut self.rows);
             self.wanted.clear();
             self.wanted.extend([0, self.trajectory.last()]);
@@ -320,7 +327,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
             check_finite(jacobian)?;
         }
         let lost = || Error::Invalid { field: "evaluation".into(), message: "lost its values".into() };
-        self.valued.as_ref().map(|v| v.1).ok_or_else(lost)
+        self.valued.ok_or_else(lost)
     }
 }
 
