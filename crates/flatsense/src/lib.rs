@@ -22,6 +22,7 @@ pub mod error;
 pub mod estimate;
 pub mod experiment;
 pub mod gramian;
+pub mod horizon;
 pub mod linalg;
 pub mod model;
 pub mod objective;

@@ -6,13 +6,14 @@ use crate::error::Error;
 use crate::gramian::brunovsky::{as_fl_gramian, as_fl_gramian_gradient, position_is_linear};
 use crate::gramian::sensitivity::{as_gramian, as_gramian_gradient, dynamics_curvature_pattern, dynamics_pattern};
 use crate::gramian::{CoefficientSensitivities, GramianError, Information, Method};
+use crate::horizon::Horizon;
 use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use crate::objective::{Spectrum, spectrum, spectrum_with_gradient};
 use crate::real::Grad;
-use crate::scenario::{RandomConfig, RobotConfig, Scenario, SolverConfig, TimingConfig};
+use crate::scenario::{RandomConfig, RobotConfig, Scenario, SolverConfig};
 use crate::sensor::RangeSensor;
 use crate::spline::BSpline;
-use crate::timing::{Horizon, TimingLaw};
+use crate::timing::TimingLaw;
 use crate::trajectory::{PartialTrajectory, Sampler, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::collections::BTreeMap;
@@ -163,10 +164,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         if q0.len() != N {
             return Err(invalid("estimation.initial_state", format!("has {} components, expected {N}", q0.len())));
         }
-        let law = match scenario.timing {
-            TimingConfig::ConstantSpeed { speed } => TimingLaw::ConstantSpeed { speed },
-            TimingConfig::Uniform => TimingLaw::Uniform,
-        };
+        let law = scenario.timing;
         let pattern = dynamics_pattern(&model);
         let curvature = dynamics_curvature_pattern(&model, &pattern);
         Ok(Self {
@@ -372,12 +370,12 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         let value = match kind {
             // the first two state components are the position (FlatSystem::position_of_eta)
             ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) if c < 2 => {
-                *traj.zeroth.get(sample)?.get(c)?
+                *traj.flat.zeroth.get(sample)?.get(c)?
             }
             ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => traj.state[at()?][c],
             ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[at()?][c],
             ConstraintKind::Singularity => traj.margin[at()?],
-            ConstraintKind::CurveLength => traj.curve_length?,
+            ConstraintKind::CurveLength => traj.flat.curve_length?,
         };
         Some(self.bound(kind, value))
     }

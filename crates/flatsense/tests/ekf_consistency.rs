@@ -26,12 +26,12 @@
 //!   mapping back to `q` by letter eq. (11).
 
 use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
+use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::{AnyProblem, Problem};
 use flatsense::scenario::Scenario;
 use flatsense::sensor::RangeSensor;
 use flatsense::spline::BSpline;
-use flatsense::timing::Horizon;
 use flatsense::trajectory::{Sampler, Trajectory};
 use nalgebra::{DMatrix, DVector, SVector};
 use rand::{RngExt, SeedableRng};

@@ -8,10 +8,11 @@ use common::{
     QUADROTOR_PATH, UNICYCLE_PATH, central_jacobian, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rng,
     unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
+use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::wrap_angle;
 use flatsense::spline::BSpline;
-use flatsense::timing::{Horizon, TimingLaw};
+use flatsense::timing::TimingLaw;
 use flatsense::trajectory::{Sampler, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use rand_chacha::ChaCha8Rng;

@@ -1,9 +1,8 @@
 //! Scenario files: the shipped ones are valid and round-trip; breaking one field at a time gives an
 //! error that names the field and the offending value; no text makes the parser panic.
 
-use flatsense::scenario::{
-    Algorithm, ConstraintRows, Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError, TimingConfig,
-};
+use flatsense::scenario::{Algorithm, ConstraintRows, Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
+use flatsense::timing::TimingLaw;
 use proptest::prelude::*;
 use toml::{Table, Value};
 
@@ -81,7 +80,7 @@ fn shipped_scenarios_parse_validate_and_hold_the_letters_values() {
     assert_eq!(unicycle.noise_covariance(), nalgebra::DMatrix::identity(2, 2) * 0.1);
     assert_eq!(unicycle.initial_covariance().diagonal().as_slice(), [0.1, 0.1, 0.05]);
     assert_eq!(unicycle.extended_prior_variances(), [0.01]);
-    assert_eq!(unicycle.timing, TimingConfig::ConstantSpeed { speed: 1.0 });
+    assert_eq!(unicycle.timing, TimingLaw::ConstantSpeed { speed: 1.0 });
     assert_eq!((unicycle.steps(), unicycle.paths()), (100, 100));
 
     let quadrotor = Scenario::load("quadrotor").expect("the quadrotor is valid");
@@ -90,7 +89,7 @@ fn shipped_scenarios_parse_validate_and_hold_the_letters_values() {
     assert_eq!(quadrotor.estimation.initial_state, [10.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(quadrotor.initial_covariance().shape(), (6, 6));
     assert_eq!((quadrotor.spline.degree, quadrotor.spline.control_points), (4, 8));
-    assert_eq!(quadrotor.timing, TimingConfig::Uniform);
+    assert_eq!(quadrotor.timing, TimingLaw::Uniform);
     assert_eq!(quadrotor.bounds.input["thrust"], [4.0, 7.0]);
     assert_eq!((quadrotor.steps(), quadrotor.paths()), (100, 10));
 }

@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::timing::TimingLaw;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -32,7 +33,7 @@ pub struct Scenario {
     /// The B-spline of the flat output (`[spline]`).
     pub spline: SplineConfig,
     /// The timing law mapping time to the spline parameter (`[timing]`).
-    pub timing: TimingConfig,
+    pub timing: TimingLaw,
     /// The planning horizon and the sampling step (`[horizon]`).
     pub horizon: HorizonConfig,
     /// The information objective (`[information]`, defaulted).
@@ -247,52 +248,6 @@ pub struct SplineConfig {
     pub degree: usize,
     /// Number L of control points (no unit).
     pub control_points: usize,
-}
-
-/// The timing law from time to the spline parameter `s in [0, 1]` (DESIGN.md sec. 4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "law", rename_all = "snake_case", try_from = "RawTiming")]
-pub enum TimingConfig {
-    /// Arc-length law at a constant speed.
-    ConstantSpeed {
-        /// Speed along the path (m/s).
-        speed: f64,
-    },
-    /// `s = (t - t0) / T`.
-    Uniform,
-}
-
-/// `[timing]` as written, before the parameters are checked against the law.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawTiming {
-    /// The law name.
-    law: TimingLaw,
-    /// Speed of the constant-speed law (m/s).
-    speed: Option<f64>,
-}
-
-/// The values of `timing.law`.
-#[derive(Deserialize)]
-#[serde(rename_all = "snake_case")]
-enum TimingLaw {
-    /// `law = "constant_speed"`.
-    ConstantSpeed,
-    /// `law = "uniform"`.
-    Uniform,
-}
-
-impl TryFrom<RawTiming> for TimingConfig {
-    type Error = String;
-
-    fn try_from(raw: RawTiming) -> Result<Self, String> {
-        match (raw.law, raw.speed) {
-            (TimingLaw::ConstantSpeed, Some(speed)) => Ok(Self::ConstantSpeed { speed }),
-            (TimingLaw::ConstantSpeed, None) => Err("timing.speed is required by law = \"constant_speed\"".to_owned()),
-            (TimingLaw::Uniform, None) => Ok(Self::Uniform),
-            (TimingLaw::Uniform, Some(_)) => Err("timing.speed is not a parameter of law = \"uniform\"".to_owned()),
-        }
-    }
 }
 
 /// The horizon `[t0, t0 + T]` with `t0 = 0`, sampled every `dT`.

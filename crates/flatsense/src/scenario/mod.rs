@@ -24,7 +24,7 @@ mod validate;
 pub use config::{
     Algorithm, BoundsConfig, ConstraintRows, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig,
     ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario,
-    SensorConfig, SolverConfig, SplineConfig, TimingConfig,
+    SensorConfig, SolverConfig, SplineConfig,
 };
 pub use validate::MARKER_TOLERANCE;
 

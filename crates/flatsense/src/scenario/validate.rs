@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use super::{Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError, TimingConfig};
+use super::{Covariance, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
+use crate::timing::TimingLaw;
 
 /// Distance (m) under which a point lies on a marker, where the range Jacobian is undefined
 /// (DESIGN.md sec. 3); two markers closer than this coincide.
@@ -68,7 +69,7 @@ impl Scenario {
                 finite_all(&format!("bounds.{table}.{name}"), bound)?;
             }
         }
-        if let TimingConfig::ConstantSpeed { speed } = self.timing {
+        if let TimingLaw::ConstantSpeed { speed } = self.timing {
             finite("timing.speed", speed)?;
         }
         let solver = &self.solver;
@@ -233,7 +234,7 @@ impl Scenario {
 
     /// The constant-speed law has a positive, admissible speed and a robot of relative degree 2.
     fn check_timing(&self) -> Check {
-        let TimingConfig::ConstantSpeed { speed } = self.timing else {
+        let TimingLaw::ConstantSpeed { speed } = self.timing else {
             return Ok(());
         };
         positive("timing.speed", speed)?;
