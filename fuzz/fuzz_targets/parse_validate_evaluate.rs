@@ -3,7 +3,7 @@
 //! panic, a hang or a non-finite number in an accepted evaluation is a finding.
 #![no_main]
 
-use flatsense::problem::AnyProblem;
+use flatsense::AnyProblem;
 use flatsense::scenario::Scenario;
 use libfuzzer_sys::fuzz_target;
 

@@ -5,10 +5,10 @@
 //! `cargo bench -p flatsense --bench estimator [-- FILTER]`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use flatsense::AnyProblem;
 use flatsense::estimate::{EstimatorKind, execute, measurements, run_estimator};
 use flatsense::gramian::Method;
-use flatsense::plan::{Evaluator, InitialGuess};
-use flatsense::problem::AnyProblem;
+use flatsense::plan::{Evaluator, InitialGuess, initial_decision};
 use flatsense::scenario::Scenario;
 use flatsense::trajectory::Trajectory;
 use flatsense::with_problem;
@@ -24,7 +24,7 @@ fn estimator(c: &mut Criterion) {
         let scenario = Scenario::load(name).unwrap_or_else(|e| panic!("scenario {name}: {e}"));
         let any = AnyProblem::from_scenario(&scenario).unwrap_or_else(|e| panic!("scenario {name}: {e}"));
         with_problem!(&any, |p| {
-            let x0 = p.initial_decision(InitialGuess::Random { seed: 1, index: 0 }).expect("a random feasible start");
+            let x0 = initial_decision(p, InitialGuess::Random { seed: 1, index: 0 }).expect("a random feasible start");
             let points = Evaluator::new(p, Method::As).control_points(&x0);
             let mut traj = Trajectory::new();
             p.sampler().sample(&p.model, &points, &mut traj).expect("sampling");

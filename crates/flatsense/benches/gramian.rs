@@ -4,10 +4,10 @@
 //! `cargo bench -p flatsense --bench gramian [-- FILTER]`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::objective::spectrum;
-use flatsense::plan::{Evaluator, InitialGuess};
-use flatsense::problem::AnyProblem;
+use flatsense::plan::{Evaluator, InitialGuess, initial_decision};
 use flatsense::scenario::Scenario;
 use flatsense::trajectory::Trajectory;
 use flatsense::with_problem;
@@ -28,7 +28,7 @@ fn gramian(c: &mut Criterion) {
     for name in CASES {
         let any = problem(name);
         with_problem!(&any, |p| {
-            let x0 = p.initial_decision(START).expect("a random feasible start");
+            let x0 = initial_decision(p, START).expect("a random feasible start");
             let points = Evaluator::new(p, Method::As).control_points(&x0);
             let mut sampler = p.sampler();
             let mut traj = Trajectory::new();

@@ -6,9 +6,9 @@
 //! `cargo bench -p flatsense --bench objective [-- FILTER]`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
-use flatsense::plan::{Evaluator, InitialGuess};
-use flatsense::problem::AnyProblem;
+use flatsense::plan::{Evaluator, InitialGuess, initial_decision};
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 use std::hint::black_box;
@@ -28,7 +28,7 @@ fn objective(c: &mut Criterion) {
     for name in CASES {
         let any = problem(name);
         with_problem!(&any, |p| {
-            let x0 = p.initial_decision(START).expect("a random feasible start");
+            let x0 = initial_decision(p, START).expect("a random feasible start");
             let m = Evaluator::new(p, Method::As).constraint_count();
             eprintln!("objective/{name}: {} decision variables, {m} constraints", x0.len());
             let mut group = c.benchmark_group(format!("objective/{name}"));

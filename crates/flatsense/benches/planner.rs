@@ -9,9 +9,9 @@
 //! `cargo bench -p flatsense --bench planner [-- CASE|METHOD ...]` (the arguments, if any, keep
 //! only the named cases and methods).
 
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::InitialGuess;
-use flatsense::problem::AnyProblem;
 use flatsense::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::error::Error;
@@ -62,7 +62,7 @@ fn run(problem: &AnyProblem, method: Method, starts: u64) -> Result<Row, Box<dyn
         }
         *statuses.entry(outcome.status.name()).or_insert(0) += 1;
         seconds.push(outcome.solve_seconds);
-        evaluations.push(outcome.iterations as f64);
+        evaluations.push(outcome.evaluations as f64);
         objective.push(outcome.objective);
         lambda_min_as.push(outcome.lambda_min_as);
     }

@@ -1,8 +1,8 @@
 //! Compares the exact objective gradient with central finite differences at a random start.
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};
 use flatsense::plan::{Decision, Evaluator};
-use flatsense::problem::AnyProblem;
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 

@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p flatsense --example evaluate_path`
 
-use flatsense::problem::AnyProblem;
+use flatsense::AnyProblem;
 use flatsense::scenario::Scenario;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -1,10 +1,10 @@
 //! Times the phases of one evaluation (sampling, Gramian, constraints) in f64 and in 10-wide
 //! duals, and the reverse-mode objective gradient: `./target/release/examples/phase_times
 //! unicycle as [phase] [repetitions]`.
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::Decision;
 use flatsense::plan::random::{path_rng, random_feasible};
-use flatsense::problem::AnyProblem;
 use flatsense::real::{Grad, unit};
 use flatsense::scenario::Scenario;
 use flatsense::trajectory::Trajectory;

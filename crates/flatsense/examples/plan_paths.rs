@@ -2,10 +2,10 @@
 //!
 //! `cargo run --release -p flatsense --example plan_paths [paths]`
 
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};
-use flatsense::plan::{Decision, NloptSolver, plan};
-use flatsense::problem::AnyProblem;
+use flatsense::plan::{Decision, NloptSolver, solve};
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 
@@ -20,18 +20,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for i in 0..paths {
                 let mut rng = path_rng(scenario.experiment.seed, i);
                 let x0 = random_feasible(p, &decision, &scenario.random, &mut rng)?;
-                let e0 = problem.evaluate(&plan(p, Method::As, &solver, &x0).initial_guess)?;
+                let e0 = problem.evaluate(&solve(p, Method::As, &solver, &x0).initial_guess)?;
                 println!("{name} path {i}: random lambda_min_as = {:.3}", e0.methods[&Method::As].lambda_min);
-                let warm = plan(p, Method::AsFlBrunovsky, &solver, &x0);
-                let w = plan(p, Method::As, &solver, &warm.x);
+                let warm = solve(p, Method::AsFlBrunovsky, &solver, &x0);
+                let w = solve(p, Method::As, &solver, &warm.x);
                 println!("  as warm-started from as-fl-brunovsky: {} objective {:.4}", w.status.name(), w.objective);
                 for method in Method::ALL {
-                    let o = plan(p, method, &solver, &x0);
+                    let o = solve(p, method, &solver, &x0);
                     println!(
                         "  {:>16} {:>18} evals {:4} {:8.1} ms  objective {:10.4}  lambda_min {:10.4}  lambda_min_as {:10.4}  viol {:.1e} {}",
                         method.name(),
                         o.status.name(),
-                        o.iterations,
+                        o.evaluations,
                         o.solve_seconds * 1e3,
                         o.objective,
                         o.lambda_min,

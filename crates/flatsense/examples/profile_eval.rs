@@ -1,9 +1,9 @@
 //! Repeats one objective + gradient evaluation (for profilers):
 //! `./target/release/examples/profile_eval unicycle as [repetitions] [gradient]`.
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};
 use flatsense::plan::{Decision, Evaluator};
-use flatsense::problem::AnyProblem;
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 

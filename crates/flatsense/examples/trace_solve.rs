@@ -4,9 +4,9 @@
 //! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6 [index]` (the planner
 //! bench's starts are seed 1, index 0..20)
 
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
-use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, Nlp, NlpSolver};
-use flatsense::problem::AnyProblem;
+use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, Nlp, NlpSolver, initial_decision};
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 
@@ -64,7 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let index: u64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
     let problem = AnyProblem::from_scenario(&scenario)?;
     with_problem!(&problem, |p| {
-        let x0 = p.initial_decision(InitialGuess::Random { seed, index })?;
+        let x0 = initial_decision(p, InitialGuess::Random { seed, index })?;
         let mut ev = Evaluator::new(p, method);
         let solver = NloptSolver { settings: scenario.solver.clone() };
         let mut logged = Logged(&mut ev);

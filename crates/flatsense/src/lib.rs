@@ -18,6 +18,7 @@
 //! dual numbers (num-dual) run the same code and every Jacobian and gradient is exact.
 #![warn(missing_docs)]
 
+mod any_problem;
 pub mod error;
 pub mod estimate;
 pub mod experiment;
@@ -37,5 +38,6 @@ pub mod taylor;
 pub mod timing;
 pub mod trajectory;
 
+pub use any_problem::AnyProblem;
 pub use error::Error;
 pub use real::Real;

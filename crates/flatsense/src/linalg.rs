@@ -117,6 +117,22 @@ pub fn brunovsky_input_gain<const NE: usize, const K: usize>(s: f64) -> SMatrix<
     out
 }
 
+/// Wraps an angle difference to `(-pi, pi]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let w = a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
+}
+
+/// Inverts a symmetric positive definite matrix, symmetrised exactly (`None` otherwise).
+pub fn spd_inverse<const D: usize>(m: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    if m.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let inv = m.cholesky()?.inverse();
+    Some((inv + inv.transpose()) * 0.5)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,12 +4,13 @@
 //! seeded random feasible paths. The quadrotor's uniform law puts its knots (t = 2.5, 5, 7.5 s) on
 //! samples, so the left limits of the inputs are exercised too.
 
+use flatsense::AnyProblem;
 use flatsense::gramian::{CoefficientSensitivities, Method};
 use flatsense::model::FlatSystem;
 use flatsense::objective::spectrum_with_gradient;
 use flatsense::plan::Decision;
 use flatsense::plan::random::{path_rng, random_feasible};
-use flatsense::problem::{AnyProblem, Problem};
+use flatsense::problem::Problem;
 use flatsense::real::{Grad, unit};
 use flatsense::scenario::Scenario;
 use flatsense::trajectory::Trajectory;

@@ -25,10 +25,11 @@
 //!   noise): the inconsistency comes from the prediction of DESIGN.md section 7, not from the
 //!   mapping back to `q` by letter eq. (11).
 
+use flatsense::AnyProblem;
 use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
 use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
-use flatsense::problem::{AnyProblem, Problem};
+use flatsense::problem::Problem;
 use flatsense::scenario::Scenario;
 use flatsense::sensor::RangeSensor;
 use flatsense::spline::BSpline;

@@ -10,8 +10,8 @@ use common::{
     sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
 use flatsense::horizon::Horizon;
+use flatsense::linalg::wrap_angle;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
-use flatsense::problem::wrap_angle;
 use flatsense::spline::BSpline;
 use flatsense::timing::TimingLaw;
 use flatsense::trajectory::{Sampler, Trajectory};

@@ -12,8 +12,9 @@
 mod common;
 
 use common::{QUADROTOR_PATH, UNICYCLE_PATH};
-use flatsense::plan::InitialGuess;
-use flatsense::problem::{AnyProblem, Evaluation};
+use flatsense::AnyProblem;
+use flatsense::plan::{InitialGuess, initial_decision};
+use flatsense::problem::Evaluation;
 use flatsense::scenario::Scenario;
 use flatsense::with_problem;
 use proptest::prelude::*;
@@ -260,7 +261,7 @@ fn scenario_case(robot: &str, edits: &[Edit], depth: &Depth) -> Result<(), TestC
     // a few random draws (the default 20000 attempts may take seconds on an infeasible scenario)
     scenario.random.max_attempts = scenario.random.max_attempts.min(5);
     let problem = AnyProblem::from_scenario(&scenario).map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let drawn = with_problem!(&problem, |p| p.initial_decision(InitialGuess::Random { seed: 1, index: 0 }));
+    let drawn = with_problem!(&problem, |p| initial_decision(p, InitialGuess::Random { seed: 1, index: 0 }));
     if let Ok(x) = drawn {
         depth.count(&depth.random_path);
         prop_assert!(x.iter().all(|v| v.is_finite()), "non-finite random decision vector");
@@ -481,7 +482,7 @@ fn plan_case(problem: &AnyProblem, text: &str, depth: &Depth) -> Result<(), Test
         depth.count(&depth.evaluated);
         check_evaluation(&e)?;
     }
-    let guess = with_problem!(problem, |p| p.initial_decision(InitialGuess::Points(&plan.control_points)));
+    let guess = with_problem!(problem, |p| initial_decision(p, InitialGuess::Points(&plan.control_points)));
     if let Ok(x) = guess {
         depth.count(&depth.validated);
         prop_assert!(x.iter().all(|v| v.is_finite()), "non-finite decision vector");

@@ -9,8 +9,8 @@ use common::{
     unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
 use flatsense::horizon::Horizon;
+use flatsense::linalg::wrap_angle;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
-use flatsense::problem::wrap_angle;
 use flatsense::spline::BSpline;
 use flatsense::timing::TimingLaw;
 use flatsense::trajectory::{Sampler, Trajectory};
@@ -214,6 +214,15 @@ struct WrongDecoupling;
 impl FlatSystem<3, 2, 4> for WrongDecoupling {
     fn name(&self) -> &'static str {
         "wrong_decoupling"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        Unicycle.state_names()
+    }
+    fn input_names(&self) -> &'static [&'static str] {
+        Unicycle.input_names()
+    }
+    fn extended_names(&self) -> &'static [&'static str] {
+        Unicycle.extended_names()
     }
     fn dynamics<T: flatsense::Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
         Unicycle.dynamics(q, u)

@@ -11,11 +11,14 @@
 mod common;
 
 use common::{QUADROTOR_PATH, UNICYCLE_PATH, quadrotor_problem, unicycle_problem};
+use flatsense::AnyProblem;
 use flatsense::Error;
+use flatsense::experiment::run_path;
 use flatsense::gramian::Method;
+use flatsense::linalg::wrap_angle;
 use flatsense::model::FlatSystem;
-use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, PlanOutcome, Status, plan};
-use flatsense::problem::{AnyProblem, ConstraintKind, FEASIBILITY_TOLERANCE, Problem, wrap_angle};
+use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, PlanOutcome, Status, initial_decision, solve};
+use flatsense::problem::{ConstraintKind, FEASIBILITY_TOLERANCE, Problem};
 use flatsense::scenario::Scenario;
 
 /// The tolerance of issue 3 on the constraints at an optimum (constraint units).
@@ -54,8 +57,7 @@ where
     M: FlatSystem<N, K, NE>,
 {
     let label = format!("{case} {method} start ({seed}, {index})");
-    let x0 = problem
-        .initial_decision(InitialGuess::Random { seed, index })
+    let x0 = initial_decision(problem, InitialGuess::Random { seed, index })
         .unwrap_or_else(|e| panic!("{label}: no random feasible start: {e}"));
     // the start as the method's evaluator sees it: feasible, with a finite objective
     let mut evaluator = Evaluator::new(problem, method);
@@ -69,11 +71,11 @@ where
         .lambda_min;
 
     let solver = NloptSolver { settings: problem.solver.clone() };
-    let outcome = plan(problem, method, &solver, &x0);
+    let outcome = solve(problem, method, &solver, &x0);
     let numbers = [outcome.objective, outcome.lambda_min, outcome.lambda_min_as, outcome.max_violation];
     assert!(numbers.iter().all(|v| v.is_finite()), "{label}: non-finite number in {numbers:?}");
     assert!(outcome.solve_seconds.is_finite() && outcome.solve_seconds >= 0.0);
-    assert!(outcome.iterations >= 1, "{label}: no evaluation counted");
+    assert!(outcome.evaluations >= 1, "{label}: no evaluation counted");
 
     // a feasible start gives a feasible result
     assert!(
@@ -230,7 +232,7 @@ fn check_selected_rows<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, 
     case: &str,
     problem: &Problem<M, N, K, NE>,
 ) {
-    let x = problem.initial_decision(InitialGuess::Random { seed: 4, index: 2 }).expect("a random start");
+    let x = initial_decision(problem, InitialGuess::Random { seed: 4, index: 2 }).expect("a random start");
     let n = x.len();
     for method in [Method::As, Method::AsFl] {
         let mut evaluator = Evaluator::new(problem, method);
@@ -337,7 +339,7 @@ fn unicycle_as_plans_beat_their_random_start_on_the_exact_gramian() {
         println!(
             "start {index:>2}: {:<16} {:>4} evaluations, lambda_min_as {:>10.4} from {start:>10.4}",
             outcome.status.name(),
-            outcome.iterations,
+            outcome.evaluations,
             outcome.lambda_min_as
         );
         if outcome.lambda_min_as > start {
@@ -428,7 +430,7 @@ fn unicycle_forced_to_turn_has_no_random_path_and_plans_infeasible() {
         seed: 1,
         methods: vec![flatsense::experiment::PathMethod::Random],
     };
-    let r = p.experiment_path(&settings, 0);
+    let r = run_path(p, &settings, 0);
     assert!(r.methods.is_empty());
     assert!(r.error.as_deref().is_some_and(|e| e.contains("random.max_attempts")), "{:?}", r.error);
 }
@@ -562,7 +564,7 @@ fn values_alone_at_line_search_points_change_no_solve() {
     let solver = NloptSolver { settings: problem.solver.clone() };
     let blocks = problem.solver_blocks();
     for index in 0..3 {
-        let x0 = problem.initial_decision(InitialGuess::Random { seed: 1, index }).expect("a random start");
+        let x0 = initial_decision(&problem, InitialGuess::Random { seed: 1, index }).expect("a random start");
         let (mut outcomes, mut plain) = (Vec::new(), Vec::new());
         for lazy in [true, false] {
             let mut evaluator = Evaluator::new(&problem, Method::AsFl);

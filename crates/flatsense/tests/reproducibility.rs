@@ -8,6 +8,7 @@ mod common;
 
 use common::unicycle_problem;
 use flatsense::estimate::EstimatorKind;
+use flatsense::experiment::run_path;
 use flatsense::experiment::{
     EstimatorMetrics, ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize,
 };
@@ -39,14 +40,14 @@ fn canonical(results: &[PathResult]) -> String {
 fn run_sequential(seed: u64) -> Vec<PathResult> {
     let problem = unicycle_problem();
     let s = settings(seed);
-    (0..s.paths).map(|i| problem.experiment_path(&s, i)).collect()
+    (0..s.paths).map(|i| run_path(&problem, &s, i)).collect()
 }
 
 fn run_in_pool(seed: u64, threads: usize) -> Vec<PathResult> {
     let problem = unicycle_problem();
     let s = settings(seed);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
-    pool.install(|| (0..s.paths).into_par_iter().map(|i| problem.experiment_path(&s, i)).collect())
+    pool.install(|| (0..s.paths).into_par_iter().map(|i| run_path(&problem, &s, i)).collect())
 }
 
 #[test]
@@ -75,7 +76,7 @@ fn the_same_seed_gives_the_same_results_whatever_the_threads() {
 fn another_seed_changes_the_random_paths() {
     let problem = unicycle_problem();
     let random_only = |seed| ExperimentSettings { paths: 3, runs: 1, seed, methods: vec![RANDOM] };
-    let path = |seed, i| problem.experiment_path(&random_only(seed), i).methods[&RANDOM].control_points.clone();
+    let path = |seed, i| run_path(&problem, &random_only(seed), i).methods[&RANDOM].control_points.clone();
     for i in 0..3 {
         let (a, b) = (path(5, i), path(6, i));
         // P1 is the start; P2 lies on the heading ray at a distance set by the shape's length
@@ -107,7 +108,7 @@ fn result(
     MethodResult {
         control_points: vec![vec![0.0, 0.0]; 6],
         status,
-        iterations: 10,
+        evaluations: 10,
         solve_seconds,
         objective: 1.0,
         lambda_min_gramian,

@@ -5,14 +5,13 @@ use super::load;
 use crate::figures::{Bar, Panel, PathSet, fig1, paths_figure};
 use crate::report::{Table, html_report, markdown_table, write_atomic};
 use anyhow::{Context, Result, bail};
+use flatsense::AnyProblem;
 use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::stats::display_p_value;
 use flatsense::experiment::{
     ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize, summary_key,
 };
-use flatsense::problem::AnyProblem;
 use flatsense::scenario::Scenario;
-use flatsense::with_problem;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -118,7 +117,8 @@ fn method_json(r: &MethodResult) -> Value {
     let mut v = json!({
         "control_points": r.control_points,
         "status": r.status.name(),
-        "iterations": r.iterations,
+        "iterations": r.evaluations,
+        "evaluations": r.evaluations,
         "solve_seconds": r.solve_seconds,
         "objective": r.objective,
         "lambda_min_gramian": r.lambda_min_gramian,
@@ -133,10 +133,14 @@ fn method_json(r: &MethodResult) -> Value {
 fn summary_json(summary: &Summary) -> (Value, Value) {
     let mut methods = serde_json::Map::new();
     for (m, table) in &summary.methods {
-        let t: serde_json::Map<String, Value> = table
+        let mut t: serde_json::Map<String, Value> = table
             .iter()
             .map(|(k, ms)| (k.clone(), json!({"mean": ms.mean, "std": ms.std, "count": ms.count})))
             .collect();
+        // the count is of objective evaluations; `iterations` is its former name, kept
+        if let Some(v) = t.get(Metric::Evaluations.name()).cloned() {
+            t.insert("evaluations".into(), v);
+        }
         methods.insert(m.name().to_string(), Value::Object(t));
     }
     let comparisons = summary
@@ -332,7 +336,7 @@ pub fn run(args: Args) -> Result<()> {
         (0..settings.paths)
             .into_par_iter()
             .map(|i| {
-                let r = with_problem!(&problem, |p| p.experiment_path(&settings, i));
+                let r = problem.experiment_path(&settings, i);
                 bar.inc(1);
                 r
             })

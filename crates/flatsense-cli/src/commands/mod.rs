@@ -6,7 +6,7 @@ pub mod plan;
 pub mod scenario;
 
 use anyhow::{Context, Result};
-use flatsense::problem::AnyProblem;
+use flatsense::AnyProblem;
 use flatsense::scenario::Scenario;
 
 /// Loads and validates a scenario (built-in name or TOML path) and builds its Problem 1.

@@ -6,9 +6,9 @@ use crate::figures::plan_figure;
 use crate::plan_file::read_control_points;
 use crate::report::write_atomic;
 use anyhow::{Context, Result};
+use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::{InitialGuess, PlanOutcome};
-use flatsense::problem::AnyProblem;
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -17,7 +17,8 @@ pub fn plan_json(o: &PlanOutcome) -> Value {
     json!({
         "method": o.method.name(),
         "status": o.status.name(),
-        "iterations": o.iterations,
+        "iterations": o.evaluations,
+        "evaluations": o.evaluations,
         "solve_seconds": o.solve_seconds,
         "objective": o.objective,
         "lambda_min": o.lambda_min,
@@ -73,7 +74,7 @@ pub fn run(
     } else {
         crate::outln!("method          {}", outcome.method);
         crate::outln!("status          {}", outcome.status);
-        crate::outln!("iterations      {}", outcome.iterations);
+        crate::outln!("evaluations     {}", outcome.evaluations);
         crate::outln!("solve_seconds   {}", num(outcome.solve_seconds));
         crate::outln!("objective       {}  (mu-norm of the {} Gramian)", num(outcome.objective), outcome.method);
         crate::outln!("lambda_min      {}", num(outcome.lambda_min));

@@ -3,9 +3,9 @@
 //! step for the covariance, no process noise, and a Joseph-form range update. Also what both
 //! estimators share: the [`Estimator`] trait, the error type and the wrapped state error.
 
-use super::execution::{rk4_step, spd_inverse};
+use super::execution::rk4_step;
+use crate::linalg::{spd_inverse, wrap_angle};
 use crate::model::FlatSystem;
-use crate::problem::wrap_angle;
 use crate::sensor::{MARKER_CLEARANCE, RangeSensor};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_dual::{DualSVec64, jacobian};
@@ -340,9 +340,10 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::AnyProblem;
     use crate::estimate::execution::{execute, measurements, run_ekf};
     use crate::model::{PlanarQuadrotor, Unicycle};
-    use crate::problem::{AnyProblem, Problem};
+    use crate::problem::Problem;
     use crate::scenario::Scenario;
     use crate::trajectory::Trajectory;
     use approx::assert_relative_eq;

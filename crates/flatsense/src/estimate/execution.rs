@@ -9,11 +9,12 @@
 use super::ekf::{Ekf, EstimateError, Estimator, EstimatorKind, state_error};
 use super::flat_ekf::FlatEkf;
 use crate::Real;
+use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
 use crate::problem::Problem;
 use crate::sensor::RangeSensor;
 use crate::trajectory::Trajectory;
-use nalgebra::{DMatrix, DVector, SMatrix, SVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, SVector, SymmetricEigen};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
@@ -154,15 +155,6 @@ fn check_inputs<const N: usize, const K: usize, const NE: usize>(
         return Err(dimension("ranges per measurement", sensor.len(), z.len()));
     }
     Ok(())
-}
-
-/// Inverts a symmetric positive definite matrix (`None` otherwise).
-pub(crate) fn spd_inverse<const D: usize>(m: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
-    if m.iter().any(|x| !x.is_finite()) {
-        return None;
-    }
-    let inv = m.cholesky()?.inverse();
-    Some((inv + inv.transpose()) * 0.5)
 }
 
 /// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = problem.info.prior^-1`:

@@ -4,5 +4,5 @@ pub mod monte_carlo;
 pub mod stats;
 pub mod summary;
 
-pub use monte_carlo::{EstimatorMetrics, ExperimentSettings, MethodResult, PathMethod, PathResult, run_rng};
+pub use monte_carlo::{EstimatorMetrics, ExperimentSettings, MethodResult, PathMethod, PathResult, run_path, run_rng};
 pub use summary::{Comparison, Metric, Reading, Summary, summarize, summary_key};

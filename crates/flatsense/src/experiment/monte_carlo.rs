@@ -12,7 +12,7 @@ use crate::experiment::stats::median;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
-use crate::plan::{Decision, InitialGuess, NloptSolver, Status, plan};
+use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, solve};
 use crate::problem::Problem;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
@@ -88,8 +88,8 @@ pub struct MethodResult {
     pub control_points: Vec<Vec<f64>>,
     /// solver status (`initial` for the random baseline)
     pub status: Status,
-    /// objective evaluations
-    pub iterations: usize,
+    /// objective evaluations (the `iterations` of the JSON outputs)
+    pub evaluations: usize,
     /// solve wall time, s (0 for the random baseline)
     pub solve_seconds: f64,
     /// `||G||_mu` of the method's Gramian (the `as` Gramian for the random baseline)
@@ -121,139 +121,167 @@ pub fn run_rng(seed: u64, index: usize, run: usize) -> ChaCha8Rng {
     rng
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
-    /// Runs path `index` of the experiment.
-    pub fn experiment_path(&self, settings: &ExperimentSettings, index: usize) -> PathResult {
-        let decision = Decision::new(self);
-        let x0 = match self.initial_decision(InitialGuess::Random { seed: settings.seed, index: index as u64 }) {
-            Ok(x) => x,
-            Err(e) => return PathResult { index, methods: BTreeMap::new(), error: Some(e.to_string()) },
+/// A path to measure: the random start itself or a plan from it.
+struct PathPlan {
+    control_points: Vec<Vec<f64>>,
+    status: Status,
+    evaluations: usize,
+    solve_seconds: f64,
+    /// `||G||_mu` of the plan's method (NaN for the random start: its `as` value is computed)
+    objective: f64,
+    message: Option<String>,
+}
+
+/// Runs path `index` of the experiment on `problem`: the random feasible path drawn with
+/// `path_rng(settings.seed, index)`, a plan of each requested method from it, and every path
+/// executed and estimated `settings.runs` times.
+pub fn run_path<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    settings: &ExperimentSettings,
+    index: usize,
+) -> PathResult
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let decision = Decision::new(problem);
+    let x0 = match initial_decision(problem, InitialGuess::Random { seed: settings.seed, index: index as u64 }) {
+        Ok(x) => x,
+        Err(e) => return PathResult { index, methods: BTreeMap::new(), error: Some(e.to_string()) },
+    };
+    let solver = NloptSolver { settings: problem.solver.clone() };
+    let mut methods = BTreeMap::new();
+    let mut wanted = settings.methods.clone();
+    if !wanted.contains(&PathMethod::Random) {
+        wanted.insert(0, PathMethod::Random);
+    }
+    for method in wanted {
+        let path = match method {
+            PathMethod::Random => {
+                let mut pts = Vec::new();
+                decision.control_points(problem, &x0, &mut pts);
+                let control_points: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
+                let (status, evaluations, solve_seconds, objective) = (Status::Initial, 0, 0.0, f64::NAN);
+                PathPlan { control_points, status, evaluations, solve_seconds, objective, message: None }
+            }
+            PathMethod::Plan(m) => {
+                let o = solve(problem, m, &solver, &x0);
+                PathPlan {
+                    control_points: o.control_points,
+                    status: o.status,
+                    evaluations: o.evaluations,
+                    solve_seconds: o.solve_seconds,
+                    objective: o.objective,
+                    message: o.message,
+                }
+            }
         };
-        let solver = NloptSolver { settings: self.solver.clone() };
-        let mut methods = BTreeMap::new();
-        let mut wanted = settings.methods.clone();
-        if !wanted.contains(&PathMethod::Random) {
-            wanted.insert(0, PathMethod::Random);
-        }
-        for method in wanted {
-            let (points, status, iterations, solve_seconds, objective, message) = match method {
-                PathMethod::Random => {
-                    let mut pts = Vec::new();
-                    decision.control_points(self, &x0, &mut pts);
-                    let rows: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
-                    (rows, Status::Initial, 0, 0.0, f64::NAN, None)
-                }
-                PathMethod::Plan(m) => {
-                    let o = plan(self, m, &solver, &x0);
-                    (o.control_points, o.status, o.iterations, o.solve_seconds, o.objective, o.message)
-                }
-            };
-            let result =
-                self.measure_path(settings, index, points, status, iterations, solve_seconds, objective, message);
-            if settings.methods.contains(&method) {
-                methods.insert(method, result);
-            }
-        }
-        PathResult { index, methods, error: None }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn measure_path(
-        &self,
-        settings: &ExperimentSettings,
-        index: usize,
-        points: Vec<Vec<f64>>,
-        status: Status,
-        iterations: usize,
-        solve_seconds: f64,
-        objective: f64,
-        mut message: Option<String>,
-    ) -> MethodResult {
-        let mut traj = Trajectory::<f64, N, K, NE>::new();
-        let mut estimators = BTreeMap::new();
-        let mut lambda_min_gramian = f64::NAN;
-        let mut objective = objective;
-        let sampled = self
-            .control_points(&points)
-            .and_then(|p| self.sampler().sample(&self.model, &p, &mut traj).map_err(Into::into));
-        match sampled {
-            Err(e) => {
-                message.get_or_insert(e.to_string());
-            }
-            Ok(()) => {
-                match self
-                    .gramian(Method::As, &traj)
-                    .map_err(crate::Error::from)
-                    .and_then(|g| Ok(spectrum(&g, self.mu)?))
-                {
-                    Ok(s) => {
-                        lambda_min_gramian = s.lambda_min;
-                        if status == Status::Initial {
-                            objective = s.mu_norm;
-                        }
-                    }
-                    Err(e) => {
-                        message.get_or_insert(e.to_string());
-                    }
-                }
-                let truth = execute(&self.model, &traj);
-                for kind in EstimatorKind::ALL {
-                    let m = self.estimate_runs(settings, index, kind, &traj, &truth, &mut message);
-                    estimators.insert(kind, m);
-                }
-            }
-        }
-        MethodResult {
-            control_points: points,
-            status,
-            iterations,
-            solve_seconds,
-            objective,
-            lambda_min_gramian,
-            estimators,
-            message,
+        let result = measure_path(problem, settings, index, path);
+        if settings.methods.contains(&method) {
+            methods.insert(method, result);
         }
     }
+    PathResult { index, methods, error: None }
+}
 
-    fn estimate_runs(
-        &self,
-        settings: &ExperimentSettings,
-        index: usize,
-        kind: EstimatorKind,
-        traj: &Trajectory<f64, N, K, NE>,
-        truth: &[SVector<f64, N>],
-        message: &mut Option<String>,
-    ) -> Option<EstimatorMetrics> {
-        let p0 = self.info.prior.try_inverse()?;
-        let l0 = p0.cholesky()?.l();
-        let mut rms = Vec::with_capacity(settings.runs);
-        let mut first = None;
-        let mut failed = 0;
-        for run in 0..settings.runs {
-            let mut rng = run_rng(settings.seed, index, run);
-            let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
-            let q_hat0 = self.initial_state + l0 * xi;
-            let outcome = measurements(&self.info.sensor, truth, &mut rng)
-                .and_then(|z| run_estimator(kind, self, traj, truth, &z, &q_hat0));
-            match outcome {
-                Ok(r) if r.rms_final.is_finite() => {
-                    rms.push(r.rms_final);
-                    first.get_or_insert(r);
+/// The exact Gramian's spectrum and every estimator's metrics along one path.
+fn measure_path<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    settings: &ExperimentSettings,
+    index: usize,
+    path: PathPlan,
+) -> MethodResult
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let PathPlan { control_points, status, evaluations, solve_seconds, mut objective, mut message } = path;
+    let mut traj = Trajectory::<f64, N, K, NE>::new();
+    let mut estimators = BTreeMap::new();
+    let mut lambda_min_gramian = f64::NAN;
+    let sampled = problem
+        .control_points(&control_points)
+        .and_then(|p| problem.sampler().sample(&problem.model, &p, &mut traj).map_err(Into::into));
+    match sampled {
+        Err(e) => {
+            message.get_or_insert(e.to_string());
+        }
+        Ok(()) => {
+            match problem
+                .gramian(Method::As, &traj)
+                .map_err(crate::Error::from)
+                .and_then(|g| Ok(spectrum(&g, problem.mu)?))
+            {
+                Ok(s) => {
+                    lambda_min_gramian = s.lambda_min;
+                    if status == Status::Initial {
+                        objective = s.mu_norm;
+                    }
                 }
-                Ok(_) => failed += 1,
                 Err(e) => {
-                    failed += 1;
-                    message.get_or_insert(format!("{kind}: {e}"));
+                    message.get_or_insert(e.to_string());
                 }
             }
+            let truth = execute(&problem.model, &traj);
+            for kind in EstimatorKind::ALL {
+                let m = estimate_runs(problem, settings, index, kind, &traj, &truth, &mut message);
+                estimators.insert(kind, m);
+            }
         }
-        let first = first?;
-        Some(EstimatorMetrics {
-            rms_final: first.rms_final,
-            rms_final_median: median(&rms)?,
-            rms_position_final: first.rms_position_final,
-            lambda_min_info: first.lambda_min_info,
-            failed_runs: failed,
-        })
     }
+    MethodResult {
+        control_points,
+        status,
+        evaluations,
+        solve_seconds,
+        objective,
+        lambda_min_gramian,
+        estimators,
+        message,
+    }
+}
+
+/// Runs estimator `kind` `settings.runs` times over the executed path (common random numbers:
+/// run `m` of path `index` draws the same initial estimate and noise for every method).
+fn estimate_runs<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    settings: &ExperimentSettings,
+    index: usize,
+    kind: EstimatorKind,
+    traj: &Trajectory<f64, N, K, NE>,
+    truth: &[SVector<f64, N>],
+    message: &mut Option<String>,
+) -> Option<EstimatorMetrics>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let p0 = problem.info.prior.try_inverse()?;
+    let l0 = p0.cholesky()?.l();
+    let mut rms = Vec::with_capacity(settings.runs);
+    let mut first = None;
+    let mut failed = 0;
+    for run in 0..settings.runs {
+        let mut rng = run_rng(settings.seed, index, run);
+        let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+        let q_hat0 = problem.initial_state + l0 * xi;
+        let outcome = measurements(&problem.info.sensor, truth, &mut rng)
+            .and_then(|z| run_estimator(kind, problem, traj, truth, &z, &q_hat0));
+        match outcome {
+            Ok(r) if r.rms_final.is_finite() => {
+                rms.push(r.rms_final);
+                first.get_or_insert(r);
+            }
+            Ok(_) => failed += 1,
+            Err(e) => {
+                failed += 1;
+                message.get_or_insert(format!("{kind}: {e}"));
+            }
+        }
+    }
+    let first = first?;
+    Some(EstimatorMetrics {
+        rms_final: first.rms_final,
+        rms_final_median: median(&rms)?,
+        rms_position_final: first.rms_position_final,
+        lambda_min_info: first.lambda_min_info,
+        failed_runs: failed,
+    })
 }

@@ -44,8 +44,9 @@ pub enum Metric {
     LambdaMinGramian,
     /// optimisation wall time, s
     SolveSeconds,
-    /// objective evaluations
-    Iterations,
+    /// objective evaluations (JSON key `iterations`, kept from when the count was misnamed;
+    /// the JSON outputs carry it as `evaluations` too)
+    Evaluations,
 }
 
 impl Metric {
@@ -57,7 +58,7 @@ impl Metric {
         Metric::LambdaMinInfo,
         Metric::LambdaMinGramian,
         Metric::SolveSeconds,
-        Metric::Iterations,
+        Metric::Evaluations,
     ];
 
     /// The JSON key.
@@ -69,7 +70,7 @@ impl Metric {
             Metric::LambdaMinInfo => "lambda_min_info",
             Metric::LambdaMinGramian => "lambda_min_gramian",
             Metric::SolveSeconds => "solve_seconds",
-            Metric::Iterations => "iterations",
+            Metric::Evaluations => "iterations",
         }
     }
 
@@ -97,7 +98,7 @@ impl Metric {
             Metric::LambdaMinInfo => e()?.lambda_min_info,
             Metric::LambdaMinGramian => r.lambda_min_gramian,
             Metric::SolveSeconds => r.solve_seconds,
-            Metric::Iterations => r.iterations as f64,
+            Metric::Evaluations => r.evaluations as f64,
         };
         v.is_finite().then_some(v)
     }
@@ -198,7 +199,7 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
     }
     for (a, b) in pairs(methods) {
         for metric in Metric::ALL {
-            let timing = matches!(metric, Metric::SolveSeconds | Metric::Iterations);
+            let timing = matches!(metric, Metric::SolveSeconds | Metric::Evaluations);
             if timing && b == PathMethod::Random {
                 continue;
             }

@@ -32,6 +32,9 @@ use nalgebra::{SMatrix, SVector};
 ///
 /// impl FlatSystem<4, 2, 4> for DoubleIntegrator {
 ///     fn name(&self) -> &'static str { "double_integrator" }
+///     fn state_names(&self) -> &'static [&'static str] { &["x", "y", "vx", "vy"] }
+///     fn input_names(&self) -> &'static [&'static str] { &["ax", "ay"] }
+///     fn extended_names(&self) -> &'static [&'static str] { &[] }
 ///     fn dynamics<T: Real>(&self, q: &SVector<T, 4>, u: &SVector<T, 2>) -> SVector<T, 4> {
 ///         SVector::from([q[2], q[3], u[0], u[1]])
 ///     }
@@ -55,6 +58,15 @@ use nalgebra::{SMatrix, SVector};
 pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + Send + Sync {
     /// A short name (`unicycle`).
     fn name(&self) -> &'static str;
+
+    /// Names of the `N` state components, in order (the keys of `bounds.state`).
+    fn state_names(&self) -> &'static [&'static str];
+
+    /// Names of the `K` input components, in order (the keys of `bounds.input`).
+    fn input_names(&self) -> &'static [&'static str];
+
+    /// Names of the `NE - N` extended states absent from `q`, which follow `q` in `q_e`.
+    fn extended_names(&self) -> &'static [&'static str];
 
     /// The dynamics `q' = f(q, u)` (letter eq. 1).
     fn dynamics<T: Real>(&self, q: &SVector<T, N>, u: &SVector<T, K>) -> SVector<T, N>;

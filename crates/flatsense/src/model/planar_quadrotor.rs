@@ -29,6 +29,18 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         "planar_quadrotor"
     }
 
+    fn state_names(&self) -> &'static [&'static str] {
+        &["x", "y", "vx", "vy", "theta", "omega"]
+    }
+
+    fn input_names(&self) -> &'static [&'static str] {
+        &["thrust", "torque"]
+    }
+
+    fn extended_names(&self) -> &'static [&'static str] {
+        &["thrust", "thrust_rate"]
+    }
+
     fn dynamics<T: Real>(&self, q: &SVector<T, 6>, u: &SVector<T, 2>) -> SVector<T, 6> {
         let (s, c) = q[4].sin_cos();
         // products with plain numbers (`x * 2.0`, not `x * T::cst(2.0)`) skip the product rule's

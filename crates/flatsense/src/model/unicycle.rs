@@ -15,6 +15,18 @@ impl FlatSystem<3, 2, 4> for Unicycle {
         "unicycle"
     }
 
+    fn state_names(&self) -> &'static [&'static str] {
+        &["x", "y", "theta"]
+    }
+
+    fn input_names(&self) -> &'static [&'static str] {
+        &["v", "omega"]
+    }
+
+    fn extended_names(&self) -> &'static [&'static str] {
+        &["v"]
+    }
+
     fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
         let (s, c) = q[2].sin_cos();
         SVector::from([u[0] * c, u[0] * s, u[1]])

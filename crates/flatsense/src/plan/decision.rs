@@ -83,11 +83,11 @@ impl<const K: usize> Decision<K> {
         let (pinning, pinned, mut lower, mut upper) = match problem.law {
             TimingLaw::Uniform => {
                 let basis = basis_at_zero(&problem.spline, r, problem.horizon.duration);
-                let (lo, hi) = problem.extra_bounds();
+                let (lo, hi) = extra_bounds(problem);
                 (Pinning::Jet { extras: NE - N, pinned: r, basis }, r, lo, hi)
             }
             TimingLaw::ConstantSpeed { speed } => {
-                let eta = problem.initial_eta(&vec![speed; NE - N]);
+                let eta = initial_eta(problem, &vec![speed; NE - N]);
                 let start = SVector::<f64, K>::from_fn(|d, _| eta[d]);
                 let velocity = SVector::<f64, K>::from_fn(|d, _| eta[K + d]);
                 let direction = velocity / velocity.norm();
@@ -97,7 +97,7 @@ impl<const K: usize> Decision<K> {
                 (Pinning::ScaledRay { start, direction, spacing, length, spline }, 2, Vec::new(), Vec::new())
             }
         };
-        let (lo, hi) = problem.position_box();
+        let (lo, hi) = position_box(problem);
         for _ in pinned..count {
             for d in 0..K {
                 lower.push(lo[d]);
@@ -147,7 +147,7 @@ impl<const K: usize> Decision<K> {
         out.clear();
         match &self.pinning {
             Pinning::Jet { basis, pinned, .. } => {
-                let eta = problem.initial_eta(scalars);
+                let eta = initial_eta(problem, scalars);
                 for j in 0..*pinned {
                     let mut p = SVector::<T, K>::from_fn(|d, _| eta[j * K + d]);
                     for (i, q) in out.iter().enumerate() {
@@ -260,4 +260,81 @@ fn disagreement<const K: usize>(i: usize, found: &SVector<f64, K>, expected: &SV
         field: format!("control_points[{i}]"),
         message: format!("= {:?} must {what} (expected about {:?})", found.as_slice(), expected.as_slice()),
     }
+}
+
+/// `eta(t0) = F_eta(q0, extras)`: the Brunovsky state at the start for given values of the
+/// extended states absent from `q`.
+fn initial_eta<M, T, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    extras: &[T],
+) -> SVector<T, NE>
+where
+    M: FlatSystem<N, K, NE>,
+    T: Real,
+{
+    let mut qe = SVector::<T, NE>::zeros();
+    for i in 0..N {
+        qe[i] = T::cst(problem.initial_state[i]);
+    }
+    for (i, e) in extras.iter().enumerate().take(NE - N) {
+        qe[N + i] = *e;
+    }
+    problem.model.extended_to_eta(&qe)
+}
+
+/// Bounds of the free extended initial states: an input's bounds when the extended state is
+/// that input (unicycle `v`, quadrotor `thrust`), raised to the singularity margin for the
+/// singular one; `[-10, 10]` (unit/s) otherwise (quadrotor `thrust_rate`).
+pub(crate) fn extra_bounds<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+) -> (Vec<f64>, Vec<f64>)
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    for (i, name) in problem.model.extended_names().iter().enumerate() {
+        let bound = problem
+            .model
+            .input_names()
+            .iter()
+            .position(|n| n == name)
+            .and_then(|c| problem.input_bounds.iter().find(|b| b.0 == c));
+        let (l, h) = match bound {
+            Some(&(_, l, h)) => (l, h),
+            None if i == 0 => (problem.singularity_margin, 100.0 * problem.singularity_margin.max(1.0)),
+            None => (-10.0, 10.0),
+        };
+        let l = if i == 0 { l.max(problem.singularity_margin) } else { l };
+        lo.push(l);
+        hi.push(h.max(l));
+    }
+    (lo, hi)
+}
+
+/// The box for free control points: the state bounds of `(x, y)` widened by half their size on
+/// each side (`+-100 m` around the start where a coordinate is unbounded).
+fn position_box<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+) -> (SVector<f64, K>, SVector<f64, K>)
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut lo = SVector::<f64, K>::zeros();
+    let mut hi = SVector::<f64, K>::zeros();
+    for d in 0..K {
+        let start = problem.initial_state[d.min(N - 1)];
+        match problem.state_bounds.iter().find(|b| b.0 == d) {
+            Some(&(_, l, h)) => {
+                let w = 0.5 * (h - l);
+                lo[d] = l - w;
+                hi[d] = h + w;
+            }
+            None => {
+                lo[d] = start - 100.0;
+                hi[d] = start + 100.0;
+            }
+        }
+    }
+    (lo, hi)
 }

@@ -10,6 +10,6 @@ pub mod status;
 
 pub use decision::Decision;
 pub use evaluator::Evaluator;
-pub use planner::{InitialGuess, PlanOutcome, plan};
+pub use planner::{InitialGuess, PlanOutcome, initial_decision, plan, solve};
 pub use solver::{NloptSolver, Nlp, NlpSolver, SolveOutcome};
 pub use status::Status;

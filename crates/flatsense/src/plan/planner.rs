@@ -11,11 +11,9 @@ use crate::error::Error;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
-use crate::problem::AnyProblem;
+use crate::problem::ConstraintRows;
 use crate::problem::Problem;
-use crate::scenario::ConstraintRows;
 use crate::trajectory::Trajectory;
-use crate::with_problem;
 
 /// The result of planning one path.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,8 +22,8 @@ pub struct PlanOutcome {
     pub method: Method,
     /// how the solve ended
     pub status: Status,
-    /// objective evaluations
-    pub iterations: usize,
+    /// objective evaluations (the `iterations` of the JSON outputs)
+    pub evaluations: usize,
     /// wall time of the solve, s
     pub solve_seconds: f64,
     /// `||G||_mu` of the method's Gramian at the plan
@@ -103,7 +101,7 @@ fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {
 
 /// Maximises `||G_c||_mu` of `method` over the decision vector from `x0` with `solver`, handing
 /// it the constraint rows as `problem.solver.constraint_rows` says.
-pub fn plan<M, const N: usize, const K: usize, const NE: usize>(
+pub fn solve<M, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE>,
     method: Method,
     solver: &dyn NlpSolver,
@@ -136,7 +134,7 @@ where
     PlanOutcome {
         method,
         status: outcome.status,
-        iterations: outcome.evaluations,
+        evaluations: outcome.evaluations,
         solve_seconds: outcome.seconds,
         objective: outcome.objective,
         lambda_min,
@@ -163,29 +161,35 @@ pub enum InitialGuess<'a> {
     Points(&'a [Vec<f64>]),
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
-    /// The decision vector of an initial guess.
-    pub fn initial_decision(&self, guess: InitialGuess<'_>) -> Result<Vec<f64>, Error> {
-        let decision = Decision::new(self);
-        match guess {
-            InitialGuess::Random { seed, index } => {
-                random_feasible(self, &decision, &self.random, &mut path_rng(seed, index))
-            }
-            InitialGuess::Points(points) => decision.from_control_points(self, &self.control_points(points)?),
+/// The decision vector of an initial guess for `problem`.
+pub fn initial_decision<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    guess: InitialGuess<'_>,
+) -> Result<Vec<f64>, Error>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let decision = Decision::new(problem);
+    match guess {
+        InitialGuess::Random { seed, index } => {
+            random_feasible(problem, &decision, &problem.random, &mut path_rng(seed, index))
         }
-    }
-
-    /// Plans with the scenario's NLopt settings from `guess`.
-    pub fn plan(&self, method: Method, guess: InitialGuess<'_>) -> Result<PlanOutcome, Error> {
-        let x0 = self.initial_decision(guess)?;
-        let solver = NloptSolver { settings: self.solver.clone() };
-        Ok(plan(self, method, &solver, &x0))
+        InitialGuess::Points(points) => decision.from_control_points(problem, &problem.control_points(points)?),
     }
 }
 
-impl AnyProblem {
-    /// Plans with the scenario's NLopt settings from `guess` (see [`Problem::plan`]).
-    pub fn plan(&self, method: Method, guess: InitialGuess<'_>) -> Result<PlanOutcome, Error> {
-        with_problem!(self, |p| p.plan(method, guess))
-    }
+/// Plans `problem` with its NLopt settings from `guess`: maximises `||G_c||_mu` of `method`
+/// ([`solve`] with [`NloptSolver`]). `Err` only when the guess cannot be made (no random feasible
+/// path, or control points that do not fit the problem); a solve that fails is a status.
+pub fn plan<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    method: Method,
+    guess: InitialGuess<'_>,
+) -> Result<PlanOutcome, Error>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let x0 = initial_decision(problem, guess)?;
+    let solver = NloptSolver { settings: problem.solver.clone() };
+    Ok(solve(problem, method, &solver, &x0))
 }

@@ -8,11 +8,11 @@
 //! to length `speed T`, see [`super::decision`]). A draw is accepted when every constraint of Problem 1 holds (`g <= 1e-9`) and the path can be
 //! evaluated (no marker on the path); otherwise it is drawn again, up to `random.max_attempts`.
 
-use super::decision::{Decision, Pinning};
+use super::decision::{Decision, Pinning, extra_bounds};
 use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::problem::Problem;
-use crate::scenario::RandomConfig;
+use crate::problem::RandomConfig;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
 use rand::{Rng, RngExt, SeedableRng};
@@ -41,9 +41,9 @@ where
     match &decision.pinning {
         Pinning::ScaledRay { .. } => {}
         Pinning::Jet { extras, .. } => {
-            let (lo, hi) = problem.extra_bounds();
+            let (lo, hi) = extra_bounds(problem);
             for i in 0..*extras {
-                let is_input = problem.input_names.contains(&problem.extended_names[i]);
+                let is_input = problem.model.input_names().contains(&problem.model.extended_names()[i]);
                 x.push(if is_input && hi[i] > lo[i] {
                     rng.random_range(lo[i]..hi[i])
                 } else {

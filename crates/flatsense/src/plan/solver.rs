@@ -3,7 +3,7 @@
 
 use super::status::Status;
 use crate::problem::FEASIBILITY_TOLERANCE;
-use crate::scenario::{Algorithm, SolverConfig};
+use crate::problem::{Algorithm, SolverConfig};
 use std::cell::RefCell;
 use std::time::Instant;
 
@@ -355,7 +355,7 @@ impl NloptSolver {
         let _ = opt.set_upper_bounds(&upper);
         let _ = opt.set_ftol_rel(self.settings.ftol_rel);
         let _ = opt.set_xtol_rel(self.settings.xtol_rel);
-        let _ = opt.set_maxeval(self.settings.max_iterations.min(u32::MAX as usize) as u32);
+        let _ = opt.set_maxeval(self.settings.evaluation_limit().min(u32::MAX as usize) as u32);
         let _ = opt.set_maxtime(self.settings.max_seconds);
         if matches!(method, Algorithm::Auglag) {
             let local = nlopt::Nlopt::new(

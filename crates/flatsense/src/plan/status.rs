@@ -7,7 +7,7 @@ use std::fmt;
 pub enum Status {
     /// The solver's tolerances were met at a feasible point.
     Converged,
-    /// `solver.max_iterations` objective evaluations were used.
+    /// `solver.max_evaluations` objective evaluations were used.
     IterationLimit,
     /// `solver.max_seconds` elapsed.
     TimeLimit,

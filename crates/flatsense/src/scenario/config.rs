@@ -2,6 +2,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use crate::problem::{RandomConfig, SolverConfig};
 use crate::timing::TimingLaw;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -132,24 +134,24 @@ impl RobotConfig {
     /// Names of the components of the state `q`, in order (keys of `bounds.state`).
     pub fn state_names(&self) -> &'static [&'static str] {
         match self {
-            Self::Unicycle => &["x", "y", "theta"],
-            Self::PlanarQuadrotor { .. } => &["x", "y", "vx", "vy", "theta", "omega"],
+            Self::Unicycle => Unicycle.state_names(),
+            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().state_names(),
         }
     }
 
     /// Names of the components of the input `u`, in order (keys of `bounds.input`).
     pub fn input_names(&self) -> &'static [&'static str] {
         match self {
-            Self::Unicycle => &["v", "omega"],
-            Self::PlanarQuadrotor { .. } => &["thrust", "torque"],
+            Self::Unicycle => Unicycle.input_names(),
+            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().input_names(),
         }
     }
 
     /// Names of the extended states absent from `q`, which follow `q` in `q_e` (DESIGN.md sec. 3).
     pub fn extended_names(&self) -> &'static [&'static str] {
         match self {
-            Self::Unicycle => &["v"],
-            Self::PlanarQuadrotor { .. } => &["thrust", "thrust_rate"],
+            Self::Unicycle => Unicycle.extended_names(),
+            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().extended_names(),
         }
     }
 
@@ -171,8 +173,8 @@ impl RobotConfig {
     /// Common relative degree r of the flat outputs after extension (DESIGN.md sec. 3).
     pub fn relative_degree(&self) -> usize {
         match self {
-            Self::Unicycle => 2,
-            Self::PlanarQuadrotor { .. } => 4,
+            Self::Unicycle => Unicycle.relative_degree(),
+            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().relative_degree(),
         }
     }
 }
@@ -274,96 +276,6 @@ impl Default for InformationConfig {
     }
 }
 
-/// Settings of the constrained NLP solver (DESIGN.md sec. 6 and 10).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SolverConfig {
-    /// NLopt algorithm, default `slsqp`.
-    pub algorithm: Algorithm,
-    /// Relative tolerance on the objective (no unit), default 1e-6.
-    pub ftol_rel: f64,
-    /// Relative tolerance on the control points (no unit), default 1e-4.
-    pub xtol_rel: f64,
-    /// Maximum number of iterations (count), default 300.
-    pub max_iterations: usize,
-    /// Wall-time limit of one optimisation (s), default 10.
-    pub max_seconds: f64,
-    /// Tolerance on each constraint (unit of the constrained quantity), default 1e-7: NLopt counts
-    /// a point feasible within it (and tests convergence only at feasible points).
-    pub constraint_tolerance: f64,
-    /// How the constraint rows (one per constraint and sample) reach the solver, default
-    /// `screened`.
-    pub constraint_rows: ConstraintRows,
-    /// Consecutive samples per block of `constraint_rows = "blocks"` (count), default 5.
-    pub block_samples: usize,
-    /// Consecutive samples per block of a state-box quantity (count), default `block_samples`:
-    /// a slowly varying position can take longer blocks, fewer rows for SLSQP's least squares.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub state_block_samples: Option<usize>,
-}
-
-impl Default for SolverConfig {
-    fn default() -> Self {
-        Self {
-            algorithm: Algorithm::default(),
-            ftol_rel: 1e-6,
-            xtol_rel: 1e-4,
-            max_iterations: 300,
-            max_seconds: 10.0,
-            constraint_tolerance: 1e-7,
-            constraint_rows: ConstraintRows::default(),
-            block_samples: 5,
-            state_block_samples: None,
-        }
-    }
-}
-
-/// How Problem 1's constraint rows (one per constraint and half-step sample, ~1800) reach the
-/// solver (README, "Constraint rows").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ConstraintRows {
-    /// Only the rows near activity, grown in rounds until the left-out ones hold (default).
-    #[default]
-    Screened,
-    /// Every row.
-    All,
-    /// One row per constraint and block of `block_samples` consecutive samples: the block's
-    /// largest value (the same feasible set, piecewise smooth).
-    Blocks,
-}
-
-/// NLopt's gradient-based constrained algorithms (DESIGN.md sec. 10).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Algorithm {
-    /// Sequential least squares programming (default).
-    #[default]
-    Slsqp,
-    /// Method of moving asymptotes.
-    Mma,
-    /// Conservative convex separable quadratic approximations.
-    Ccsaq,
-    /// Augmented Lagrangian.
-    Auglag,
-}
-
-/// The random-path generator: the baseline and the initial guess (DESIGN.md sec. 6).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RandomConfig {
-    /// Standard deviation of the random-walk step of the free control points (m), default 3.
-    pub step: f64,
-    /// Draws tried before giving up on a feasible path (count), default 20000.
-    pub max_attempts: usize,
-}
-
-impl Default for RandomConfig {
-    fn default() -> Self {
-        Self { step: 3.0, max_attempts: 20_000 }
-    }
-}
-
 /// The Monte-Carlo experiment (letter Fig. 1, DESIGN.md sec. 9).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -427,11 +339,13 @@ impl Scenario {
         (self.horizon.duration / self.horizon.step).round() as usize
     }
 
-    /// The same scenario with every optional value made explicit (paths, extended prior).
+    /// The same scenario with every optional value made explicit (paths, extended prior, the
+    /// solver's evaluation limit under its one name).
     pub fn resolved(&self) -> Scenario {
         let mut resolved = self.clone();
         resolved.experiment.paths = Some(self.paths());
         resolved.estimation.extended_prior_variance = Some(self.extended_prior_variances());
+        resolved.solver = self.solver.resolved();
         resolved
     }
 }

@@ -18,13 +18,14 @@
 //! );
 //! ```
 
+mod build;
 mod config;
 mod validate;
 
+pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};
 pub use config::{
-    Algorithm, BoundsConfig, ConstraintRows, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig,
-    ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario,
-    SensorConfig, SolverConfig, SplineConfig,
+    BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig, ExperimentConfig, HorizonConfig,
+    InformationConfig, METHOD_NAMES, RobotConfig, Scenario, SensorConfig, SplineConfig,
 };
 pub use validate::MARKER_TOLERANCE;
 

@@ -3,9 +3,10 @@
 // Each test binary uses a different subset of these helpers.
 #![allow(dead_code)]
 
+use flatsense::AnyProblem;
 use flatsense::Real;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
-use flatsense::problem::{AnyProblem, Problem};
+use flatsense::problem::Problem;
 use flatsense::scenario::Scenario;
 use nalgebra::{SMatrix, SVector};
 use rand::{RngExt, SeedableRng};

@@ -1,0 +1,91 @@
+//! Everything `flatsense evaluate` reports about a path: every method's Gramian and spectrum,
+//! the largest constraint violation (the start mismatch included) and the path's geometry.
+
+use super::{FEASIBILITY_TOLERANCE, Problem};
+use crate::error::Error;
+use crate::gramian::Method;
+use crate::model::FlatSystem;
+use crate::objective::spectrum;
+use crate::timing::TimingLaw;
+use crate::trajectory::Trajectory;
+use std::collections::BTreeMap;
+
+/// One method's Gramian and its spectrum.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodEvaluation {
+    /// `G_c(-inf, t_f)` of `q`, row-major
+    pub gramian: Vec<Vec<f64>>,
+    /// `lambda_min(G)`
+    pub lambda_min: f64,
+    /// `||G||_mu`
+    pub mu_norm: f64,
+}
+
+/// Everything `flatsense evaluate` reports about a path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// per method
+    pub methods: BTreeMap<Method, MethodEvaluation>,
+    /// `max_violation <= FEASIBILITY_TOLERANCE`
+    pub feasible: bool,
+    /// largest constraint violation over the samples (constraint units, >= 0), including the
+    /// mismatch between the plan's initial state and `q0`
+    pub max_violation: f64,
+    /// which constraint is most violated (empty when none is)
+    pub worst_constraint: String,
+    /// length of the path travelled in `[0, T]`, m
+    pub path_length: f64,
+    /// planned `q(t0)`
+    pub initial_state: Vec<f64>,
+    /// planned `q(t_f)`
+    pub final_state: Vec<f64>,
+    /// sampled positions at `t_0..t_N`, m
+    pub positions: Vec<[f64; 2]>,
+}
+
+impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+    /// Evaluates every method's Gramian and the constraints along the path with control points
+    /// `points` (letter Problem 1 at a given point).
+    pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
+        let points = self.control_points(points)?;
+        let mut sampler = self.sampler();
+        let mut traj = Trajectory::new();
+        sampler.sample(&self.model, &points, &mut traj)?;
+        let mut methods = BTreeMap::new();
+        for method in Method::ALL {
+            let g = self.gramian(method, &traj)?;
+            let s = spectrum(&g, self.mu)?;
+            let gramian = (0..N).map(|i| (0..N).map(|j| g[(i, j)]).collect()).collect();
+            methods.insert(method, MethodEvaluation { gramian, lambda_min: s.lambda_min, mu_norm: s.mu_norm });
+        }
+        let mut g = Vec::new();
+        self.constraints(&traj, &mut g);
+        let kinds = self.constraint_kinds();
+        let (mut max_violation, mut worst_constraint) = (0.0, String::new());
+        for (value, (kind, sample)) in g.iter().zip(&kinds) {
+            if *value > max_violation {
+                max_violation = *value;
+                worst_constraint = self.constraint_label(*kind, *sample);
+            }
+        }
+        let mismatch = self.initial_mismatch(&traj);
+        if mismatch > max_violation {
+            max_violation = mismatch;
+            worst_constraint = "initial state differs from estimation.initial_state".to_string();
+        }
+        let path_length = match self.law {
+            TimingLaw::ConstantSpeed { speed } => speed * self.horizon.duration,
+            TimingLaw::Uniform => traj.jets.curve_length,
+        };
+        Ok(Evaluation {
+            methods,
+            feasible: max_violation <= FEASIBILITY_TOLERANCE,
+            max_violation,
+            worst_constraint,
+            path_length,
+            initial_state: traj.state[0].iter().copied().collect(),
+            final_state: traj.state[traj.last()].iter().copied().collect(),
+            positions: traj.positions(),
+        })
+    }
+}
