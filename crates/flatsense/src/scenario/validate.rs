@@ -297,15 +297,15 @@ impl Scenario {
         positive("solver.xtol_rel", solver.xtol_rel)?;
         positive("solver.constraint_tolerance", solver.constraint_tolerance)?;
         positive("solver.max_seconds", solver.max_seconds)?;
-        if let (Some(_), Some(_)) = (solver.max_evaluations, solver.max_iterations) {
-            let message = "is the former name of solver.max_evaluations: give one of them";
-            return Err(invalid("solver.max_iterations", message));
-        }
         if let Some(limit) = solver.max_evaluations {
             at_least_one("solver.max_evaluations", limit)?;
         }
         if let Some(limit) = solver.max_iterations {
             at_least_one("solver.max_iterations", limit)?;
+            if solver.max_evaluations.is_some() {
+                let message = format!("= {limit} is the former name of solver.max_evaluations: give one of them");
+                return Err(invalid("solver.max_iterations", message));
+            }
         }
         at_least_one("solver.block_samples", solver.block_samples)?;
         if let Some(samples) = solver.state_block_samples {
