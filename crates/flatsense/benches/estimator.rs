@@ -6,7 +6,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use flatsense::AnyProblem;
-use flatsense::estimate::{EstimatorKind, execute, measurements, run_estimator};
+use flatsense::estimate::{EstimatorKind, FilterSetup, execute, measurements, run_estimator};
 use flatsense::gramian::Method;
 use flatsense::plan::{Evaluator, InitialGuess, initial_decision};
 use flatsense::scenario::Scenario;
@@ -32,10 +32,15 @@ fn estimator(c: &mut Criterion) {
             let z = measurements(&p.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7)).expect("R is SPD");
             // the filters start on the truth: the bench times the filter, not its divergence
             let q_hat0 = truth[0];
+            let info = &p.info;
+            let setup = FilterSetup::from_information(&p.model, &info.sensor, &info.prior, &info.extended_prior)
+                .expect("SPD priors");
             let mut group = c.benchmark_group(format!("estimator/{name}"));
             for kind in EstimatorKind::ALL {
                 group.bench_function(kind.name(), |b| {
-                    b.iter(|| run_estimator(kind, p, black_box(&traj), &truth, &z, &q_hat0).expect("the filter runs"))
+                    b.iter(|| {
+                        run_estimator(kind, &setup, black_box(&traj), &truth, &z, &q_hat0).expect("the filter runs")
+                    })
                 });
             }
             group.finish();

@@ -25,6 +25,8 @@
 //!   noise): the inconsistency comes from the prediction of DESIGN.md section 7, not from the
 //!   mapping back to `q` by letter eq. (11).
 
+mod common;
+
 use flatsense::AnyProblem;
 use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
 use flatsense::horizon::Horizon;
@@ -119,6 +121,7 @@ fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
     traj: &Trajectory<f64, N, K, NE>,
 ) -> [f64; 2] {
     let truth = execute(&problem.model, traj);
+    let setup = common::filter_setup(problem);
     let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
     let l0 = p0.cholesky().expect("P0 is SPD").l();
     let mut sums = [0.0; 2];
@@ -127,7 +130,7 @@ fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
         let q_hat0 = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
         let z = measurements(&problem.info.sensor, &truth, &mut rng).expect("R is SPD");
         for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
-            let result = run_estimator(kind, problem, traj, &truth, &z, &q_hat0);
+            let result = run_estimator(kind, &setup, traj, &truth, &z, &q_hat0);
             let result = result.unwrap_or_else(|e| panic!("{kind} run {run}: {e}"));
             assert!(result.rms_final.is_finite() && result.lambda_min_info > 0.0);
             *sum += result.nees_final;
@@ -240,18 +243,19 @@ fn measurement_noise_is_seeded_and_has_covariance_r() {
 #[test]
 fn broken_run_inputs_are_errors_not_nans() {
     let (problem, traj) = unicycle();
+    let setup = common::filter_setup(&problem);
     let truth = execute(&problem.model, &traj);
     let mut z = measurements(&problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
     let q0 = problem.initial_state;
     for kind in EstimatorKind::ALL {
-        let short = run_estimator(kind, &problem, &traj, &truth, &z[1..], &q0);
+        let short = run_estimator(kind, &setup, &traj, &truth, &z[1..], &q0);
         assert_eq!(short, Err(EstimateError::Dimension { what: "measurements", expected: 100, found: 99 }));
-        let truncated = run_estimator(kind, &problem, &traj, &truth[1..], &z, &q0);
+        let truncated = run_estimator(kind, &setup, &traj, &truth[1..], &z, &q0);
         assert!(matches!(truncated, Err(EstimateError::Dimension { what: "true states", .. })));
     }
     z[40] = DVector::from_vec(vec![f64::NAN, 3.0]);
     for kind in EstimatorKind::ALL {
-        let error = run_estimator(kind, &problem, &traj, &truth, &z, &q0).expect_err("a NaN range must fail");
+        let error = run_estimator(kind, &setup, &traj, &truth, &z, &q0).expect_err("a NaN range must fail");
         assert!(matches!(error, EstimateError::NonFinite { step: 41, .. }), "{kind}: {error}");
     }
 }

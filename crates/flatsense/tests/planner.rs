@@ -17,7 +17,10 @@ use flatsense::experiment::run_path;
 use flatsense::gramian::Method;
 use flatsense::linalg::wrap_angle;
 use flatsense::model::FlatSystem;
-use flatsense::plan::{Evaluator, InitialGuess, NloptSolver, PlanOutcome, Status, initial_decision, solve};
+use flatsense::plan::{
+    EvaluationRecord, Evaluator, InitialGuess, NloptSolver, Observe, PlanOutcome, ProblemNlp, Status, initial_decision,
+    solve,
+};
 use flatsense::problem::{ConstraintKind, FEASIBILITY_TOLERANCE, Problem};
 use flatsense::scenario::Scenario;
 
@@ -504,54 +507,13 @@ fn an_initial_guess_that_disagrees_with_the_start_names_the_control_point() {
     }
 }
 
-/// Problem 1 over an [`Evaluator`] (what `plan` hands the solver), optionally refusing lazy
-/// values, so that a solve with values alone at SLSQP's line-search points can be compared with
-/// one that computes the derivatives everywhere.
-struct Problem1<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
-    evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
-    lazy: bool,
-    /// evaluations without derivatives
-    plain: usize,
-}
+/// Counts the evaluations without derivatives.
+#[derive(Default)]
+struct ValuesAlone(usize);
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> flatsense::plan::Nlp
-    for Problem1<'_, '_, M, N, K, NE>
-{
-    fn dimension(&self) -> usize {
-        self.evaluator.decision().len()
-    }
-    fn constraint_count(&self) -> usize {
-        self.evaluator.constraint_count()
-    }
-    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (self.evaluator.decision().lower.clone(), self.evaluator.decision().upper.clone())
-    }
-    fn evaluate(&mut self, x: &[f64], c: &mut [f64], d: Option<(&mut [f64], &mut [f64])>) -> Result<f64, String> {
-        let s = match d {
-            Some((g, j)) => self.evaluator.evaluate_with_gradient(x, g, j),
-            None => {
-                self.plain += 1;
-                self.evaluator.evaluate(x)
-            }
-        }
-        .map_err(|e| e.to_string())?;
-        c.copy_from_slice(self.evaluator.constraints());
-        Ok(s.mu_norm)
-    }
-    fn evaluate_selected(
-        &mut self,
-        x: &[f64],
-        c: &mut [f64],
-        gradient: &mut [f64],
-        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
-        jacobian: &mut [f64],
-    ) -> Result<f64, String> {
-        let s = self.evaluator.evaluate_with_selected_rows(x, gradient, select, jacobian).map_err(|e| e.to_string())?;
-        c.copy_from_slice(self.evaluator.constraints());
-        Ok(s.mu_norm)
-    }
-    fn values_match_selected(&self) -> bool {
-        self.lazy && self.evaluator.values_match_selected_rows()
+impl Observe for ValuesAlone {
+    fn observe(&mut self, evaluation: &EvaluationRecord<'_>) {
+        self.0 += usize::from(evaluation.gradient.is_none());
     }
 }
 
@@ -568,13 +530,14 @@ fn values_alone_at_line_search_points_change_no_solve() {
         let (mut outcomes, mut plain) = (Vec::new(), Vec::new());
         for lazy in [true, false] {
             let mut evaluator = Evaluator::new(&problem, Method::AsFl);
-            let mut inner = Problem1 { evaluator: &mut evaluator, lazy, plain: 0 };
+            let mut count = ValuesAlone::default();
+            let mut inner = ProblemNlp::new(&mut evaluator).values_alone(lazy).observed(&mut count);
             let mut nlp = flatsense::plan::blocks::BlockMaxima::new(&mut inner, blocks.clone());
             assert_eq!(flatsense::plan::Nlp::values_match_derivatives(&nlp), lazy);
             let mut o = flatsense::plan::NlpSolver::solve(&solver, &mut nlp, &x0);
             o.seconds = 0.0;
             outcomes.push(o);
-            plain.push(inner.plain);
+            plain.push(count.0);
         }
         assert_eq!(outcomes[0], outcomes[1], "start {index}");
         // the lazy solve evaluated some points without derivatives, the other none

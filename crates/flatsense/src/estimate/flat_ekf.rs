@@ -13,7 +13,8 @@
 //!   letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T` (leading `n x n` block), exact only for a
 //!   linear `F_eta`.
 
-use super::ekf::{EstimateError, Estimator, EstimatorKind, RangeScratch, joseph_update, range_innovation};
+use super::kalman::{RangeScratch, joseph_update, range_innovation};
+use super::{EstimateError, Estimator, EstimatorKind};
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
 use crate::sensor::RangeSensor;

@@ -1,12 +1,197 @@
 //! Execution of a plan on the true system and state estimation (DESIGN.md section 7, the
-//! letter's Sec. IV): the open-loop truth and noisy ranges ([`execution`]), the `ekf` on the
-//! original model ([`ekf`]) and the `flat_ekf` on the Brunovsky state with the covariance of `q`
-//! by letter eq. (11) ([`flat_ekf`]).
+//! letter's Sec. IV).
+//!
+//! - [`run`]: the open-loop truth, the noisy measurements, a filter run and its final metrics;
+//! - [`ekf`]: the `ekf` on the original model;
+//! - [`flat_ekf`]: the letter's `flat_ekf` on the Brunovsky state, the covariance of `q` by
+//!   letter eq. (11);
+//! - [`kalman`]: the range innovation and the Joseph update the filters share.
+//!
+//! This module holds what every filter shares: the [`Estimator`] trait, the filter names, the
+//! error type and the wrapped state error.
 
 pub mod ekf;
-pub mod execution;
 pub mod flat_ekf;
+mod kalman;
+pub mod run;
 
-pub use ekf::{Ekf, EstimateError, Estimator, EstimatorKind, UnknownEstimator, state_error, step_jacobian};
-pub use execution::{FilterRun, execute, measurements, rk4_step, run_ekf, run_estimator, run_flat_ekf, summarize};
+pub use ekf::{Ekf, step_jacobian};
 pub use flat_ekf::FlatEkf;
+pub use run::{FilterRun, FilterSetup, execute, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf};
+
+use crate::linalg::{spd_inverse, wrap_angle};
+use crate::model::FlatSystem;
+use nalgebra::{SMatrix, SVector};
+use std::fmt;
+use std::str::FromStr;
+use thiserror::Error;
+
+/// Which estimator runs over the executed plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum EstimatorKind {
+    /// `ekf`: EKF on the original nonlinear model ([`Ekf`]).
+    Ekf,
+    /// `flat_ekf`: EKF on the Brunovsky state `eta` ([`super::FlatEkf`]).
+    FlatEkf,
+}
+
+impl EstimatorKind {
+    /// Both estimators, in report order.
+    pub const ALL: [EstimatorKind; 2] = [EstimatorKind::Ekf, EstimatorKind::FlatEkf];
+
+    /// The estimator's name in scenarios, on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            EstimatorKind::Ekf => "ekf",
+            EstimatorKind::FlatEkf => "flat_ekf",
+        }
+    }
+}
+
+impl fmt::Display for EstimatorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown estimator name.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("unknown estimator `{0}` (expected ekf or flat_ekf)")]
+pub struct UnknownEstimator(pub String);
+
+impl FromStr for EstimatorKind {
+    type Err = UnknownEstimator;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownEstimator(s.to_string()))
+    }
+}
+
+/// Why an estimator run stopped. `step` counts the predictions done: the failure happened at or
+/// just after `t_step = step dT`.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EstimateError {
+    /// A non-finite number appeared in the estimate or its covariance.
+    #[error("{filter}: non-finite {quantity} at step {step}")]
+    NonFinite {
+        /// the estimator
+        filter: EstimatorKind,
+        /// which quantity (`covariance`, `estimate`, ...)
+        quantity: &'static str,
+        /// predictions done
+        step: usize,
+    },
+    /// The innovation covariance `H P H^T + R` is not positive definite.
+    #[error("{filter}: singular innovation covariance at step {step}")]
+    SingularInnovation {
+        /// the estimator
+        filter: EstimatorKind,
+        /// predictions done
+        step: usize,
+    },
+    /// The estimated position is on a marker, where the range Jacobian is undefined.
+    #[error("{filter}: the estimated position is within 1e-9 m of a marker at step {step}")]
+    ThroughMarker {
+        /// the estimator
+        filter: EstimatorKind,
+        /// predictions done
+        step: usize,
+    },
+    /// The flat EKF's estimate reached the flatness singularity, where `E(q_e)` is singular.
+    #[error("flat_ekf: the decoupling matrix E is singular at step {step} (singularity margin {margin:.3e})")]
+    SingularDecoupling {
+        /// predictions done
+        step: usize,
+        /// the model's singularity margin at the estimate
+        margin: f64,
+    },
+    /// A covariance that must be inverted is not symmetric positive definite.
+    #[error("{name} is not positive definite at step {step}")]
+    NotPositiveDefinite {
+        /// which matrix
+        name: &'static str,
+        /// predictions done
+        step: usize,
+    },
+    /// Inputs of a run whose lengths do not fit the horizon or the sensor.
+    #[error("{what}: expected {expected}, found {found}")]
+    Dimension {
+        /// which input
+        what: &'static str,
+        /// expected length
+        expected: usize,
+        /// length found
+        found: usize,
+    },
+}
+
+/// What the experiment reads from an estimator: the estimate of `q`, its covariance and
+/// information (letter eq. 6 and 10: `P^-1(t)` is the estimator's `G_c(-inf, t)`).
+pub trait Estimator<const N: usize> {
+    /// Which estimator this is.
+    fn kind(&self) -> EstimatorKind;
+    /// Predictions done (`t = step dT`).
+    fn step(&self) -> usize;
+    /// The estimate `q_hat(t)` (state units).
+    fn q_hat(&self) -> SVector<f64, N>;
+    /// The covariance `P(t)` of `q_hat` (squared state units).
+    fn covariance(&self) -> SMatrix<f64, N, N>;
+    /// The information `P^-1(t)`; an error if `P` is not positive definite.
+    fn information(&self) -> Result<SMatrix<f64, N, N>, EstimateError> {
+        let name = match self.kind() {
+            EstimatorKind::Ekf => "the ekf covariance",
+            EstimatorKind::FlatEkf => "the flat_ekf covariance of q (letter eq. 11)",
+        };
+        spd_inverse(&self.covariance()).ok_or(EstimateError::NotPositiveDefinite { name, step: self.step() })
+    }
+}
+
+/// `q_true - q_hat` with the model's angle components wrapped to `(-pi, pi]`.
+pub fn state_error<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    truth: &SVector<f64, N>,
+    estimate: &SVector<f64, N>,
+) -> SVector<f64, N>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let mut e = truth - estimate;
+    for &c in model.angle_components() {
+        if c < N {
+            e[c] = wrap_angle(e[c]);
+        }
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{PlanarQuadrotor, Unicycle};
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn state_error_wraps_angles_only() {
+        let e = state_error(&Unicycle, &SVector::from([1.0, 2.0, 3.1]), &SVector::from([0.5, 2.5, -3.1]));
+        assert_relative_eq!(e, SVector::from([0.5, -0.5, 6.2 - 2.0 * std::f64::consts::PI]), epsilon = 1e-12);
+        let q = PlanarQuadrotor::default();
+        let e = state_error(
+            &q,
+            &SVector::from([7.0, 0.0, 0.0, 0.0, 3.0, 0.0]),
+            &SVector::from([0.0, 0.0, 0.0, 0.0, -3.0, 7.0]),
+        );
+        assert_relative_eq!(
+            e,
+            SVector::from([7.0, 0.0, 0.0, 0.0, 6.0 - 2.0 * std::f64::consts::PI, -7.0]),
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn estimator_names_round_trip() {
+        for kind in EstimatorKind::ALL {
+            assert_eq!(kind.name().parse::<EstimatorKind>(), Ok(kind));
+            assert_eq!(kind.to_string(), kind.name());
+        }
+        assert_eq!("EKF".parse::<EstimatorKind>(), Err(UnknownEstimator("EKF".into())));
+    }
+}

@@ -7,7 +7,7 @@
 //! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
 //! do not depend on the number of threads.
 
-use crate::estimate::{EstimatorKind, execute, measurements, run_estimator};
+use crate::estimate::{EstimatorKind, FilterSetup, execute, measurements, run_estimator};
 use crate::experiment::stats::median;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
@@ -255,6 +255,14 @@ where
 {
     let p0 = problem.info.prior.try_inverse()?;
     let l0 = p0.cholesky()?.l();
+    let info = &problem.info;
+    let setup = match FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior) {
+        Ok(setup) => setup,
+        Err(e) => {
+            message.get_or_insert(format!("{kind}: {e}"));
+            return None;
+        }
+    };
     let mut rms = Vec::with_capacity(settings.runs);
     let mut first = None;
     let mut failed = 0;
@@ -263,7 +271,7 @@ where
         let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
         let q_hat0 = problem.initial_state + l0 * xi;
         let outcome = measurements(&problem.info.sensor, truth, &mut rng)
-            .and_then(|z| run_estimator(kind, problem, traj, truth, &z, &q_hat0));
+            .and_then(|z| run_estimator(kind, &setup, traj, truth, &z, &q_hat0));
         match outcome {
             Ok(r) if r.rms_final.is_finite() => {
                 rms.push(r.rms_final);

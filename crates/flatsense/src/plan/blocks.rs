@@ -4,7 +4,7 @@
 //! The solver sees every block at every iteration, a few hundred rows instead of ~1800, and runs
 //! once (no screening rounds).
 
-use super::solver::Nlp;
+use super::nlp::Nlp;
 
 /// `inner` with one constraint per block: the block's largest entry.
 pub struct BlockMaxima<'a> {

@@ -3,13 +3,18 @@
 pub mod blocks;
 pub mod decision;
 pub mod evaluator;
+pub mod nlopt;
+pub mod nlp;
 mod planner;
+mod problem_nlp;
 pub mod random;
-pub mod solver;
+mod screening;
 pub mod status;
 
 pub use decision::Decision;
 pub use evaluator::Evaluator;
-pub use planner::{InitialGuess, PlanOutcome, initial_decision, plan, solve};
-pub use solver::{NloptSolver, Nlp, NlpSolver, SolveOutcome};
+pub use nlopt::NloptSolver;
+pub use nlp::{Nlp, NlpSolver, SolveOutcome};
+pub use planner::{InitialGuess, PlanOutcome, initial_decision, plan, solve, solve_observed};
+pub use problem_nlp::{EvaluationRecord, Observe, ProblemNlp};
 pub use status::Status;

@@ -3,9 +3,10 @@
 use super::blocks::BlockMaxima;
 use super::decision::Decision;
 use super::evaluator::Evaluator;
+use super::nlopt::NloptSolver;
+use super::nlp::{NlpSolver, SolveOutcome};
+use super::problem_nlp::{Observe, ProblemNlp};
 use super::random::{path_rng, random_feasible};
-use super::solver::NloptSolver;
-use super::solver::{Nlp, NlpSolver, SolveOutcome};
 use super::status::Status;
 use crate::error::Error;
 use crate::gramian::Method;
@@ -44,57 +45,6 @@ pub struct PlanOutcome {
     pub message: Option<String>,
 }
 
-struct ProblemNlp<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
-    evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
-    /// offer the constraint scales, so that the solver screens the rows
-    screened: bool,
-}
-
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Nlp for ProblemNlp<'_, '_, M, N, K, NE> {
-    fn dimension(&self) -> usize {
-        self.evaluator.decision().len()
-    }
-    fn constraint_count(&self) -> usize {
-        self.evaluator.constraint_count()
-    }
-    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let d = self.evaluator.decision();
-        (d.lower.clone(), d.upper.clone())
-    }
-    fn evaluate(
-        &mut self,
-        x: &[f64],
-        constraints: &mut [f64],
-        derivatives: Option<(&mut [f64], &mut [f64])>,
-    ) -> Result<f64, String> {
-        let s = match derivatives {
-            Some((g, j)) => self.evaluator.evaluate_with_gradient(x, g, j),
-            None => self.evaluator.evaluate(x),
-        }
-        .map_err(|e| e.to_string())?;
-        constraints.copy_from_slice(self.evaluator.constraints());
-        Ok(s.mu_norm)
-    }
-    fn evaluate_selected(
-        &mut self,
-        x: &[f64],
-        constraints: &mut [f64],
-        gradient: &mut [f64],
-        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
-        jacobian: &mut [f64],
-    ) -> Result<f64, String> {
-        let s = self.evaluator.evaluate_with_selected_rows(x, gradient, select, jacobian).map_err(|e| e.to_string())?;
-        constraints.copy_from_slice(self.evaluator.constraints());
-        Ok(s.mu_norm)
-    }
-    fn constraint_scales(&self) -> Option<Vec<f64>> {
-        self.screened.then(|| self.evaluator.problem().constraint_scales())
-    }
-    fn values_match_selected(&self) -> bool {
-        self.evaluator.values_match_selected_rows()
-    }
-}
-
 fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {
     points.iter().map(|p| p.iter().copied().collect()).collect()
 }
@@ -110,10 +60,27 @@ pub fn solve<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
+    solve_observed(problem, method, solver, x0, None)
+}
+
+/// [`solve`], showing every evaluation to `observer` when one is given.
+pub fn solve_observed<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    method: Method,
+    solver: &dyn NlpSolver,
+    x0: &[f64],
+    observer: Option<&mut dyn Observe>,
+) -> PlanOutcome
+where
+    M: FlatSystem<N, K, NE>,
+{
     let mut evaluator = Evaluator::new(problem, method);
     let initial_guess = rows(&evaluator.control_points(x0));
     let handling = problem.solver.constraint_rows;
-    let mut nlp = ProblemNlp { evaluator: &mut evaluator, screened: handling == ConstraintRows::Screened };
+    let mut nlp = ProblemNlp::new(&mut evaluator).screened(handling == ConstraintRows::Screened);
+    if let Some(observer) = observer {
+        nlp = nlp.observed(observer);
+    }
     let outcome: SolveOutcome = match handling {
         ConstraintRows::Screened | ConstraintRows::All => solver.solve(&mut nlp, x0),
         ConstraintRows::Blocks => {

@@ -140,7 +140,19 @@ where
     M: FlatSystem<N, K, NE>,
     T: Real,
 {
-    flatsense::estimate::rk4_step(model, q, inputs[0], inputs[1], inputs[2], h)
+    flatsense::model::rk4_step(model, q, inputs[0], inputs[1], inputs[2], h)
+}
+
+/// The filters' setup of a problem (its model, sensor and initial covariances).
+pub fn filter_setup<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+) -> flatsense::estimate::FilterSetup<'_, M, N, NE>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let info = &problem.info;
+    flatsense::estimate::FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior)
+        .expect("the priors are symmetric positive definite")
 }
 
 /// `[1.234e-5, ...]`: a list of numbers in scientific notation.

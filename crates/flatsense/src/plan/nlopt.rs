@@ -1,105 +1,14 @@
-//! A thin solver interface and its NLopt implementation (SLSQP by default; MMA, CCSAQ and
-//! AUGLAG+SLSQP selectable), so that another backend (a pure-Rust one) can be added.
+//! [`NloptSolver`]: NLopt (bundled 2.9.1; SLSQP by default, MMA, CCSAQ and AUGLAG+SLSQP
+//! selectable) driving an [`Nlp`], with its evaluation cache (one evaluation per point, values
+//! alone at line-search points where they match), screening rounds and fallback runs.
 
+use super::nlp::{Nlp, NlpSolver, SolveOutcome};
+use super::screening::{SCREENING_ROUNDS, grow, initial_working_set};
 use super::status::Status;
 use crate::problem::FEASIBILITY_TOLERANCE;
 use crate::problem::{Algorithm, SolverConfig};
 use std::cell::RefCell;
 use std::time::Instant;
-
-/// A smooth NLP: maximise `f(x)` subject to `g(x) <= 0` and `lower <= x <= upper`.
-pub trait Nlp {
-    /// Number of variables `n`.
-    fn dimension(&self) -> usize;
-    /// Number of inequality constraints `m`.
-    fn constraint_count(&self) -> usize;
-    /// Variable bounds `(lower, upper)`.
-    fn bounds(&self) -> (Vec<f64>, Vec<f64>);
-    /// Evaluates `f(x)` (returned), `g(x)` into `constraints`, and when asked the gradient of `f`
-    /// (`n`) and the Jacobian of `g` (`m x n` row-major). `Err` when the point cannot be evaluated
-    /// (singular path, non-finite value).
-    fn evaluate(
-        &mut self,
-        x: &[f64],
-        constraints: &mut [f64],
-        derivatives: Option<(&mut [f64], &mut [f64])>,
-    ) -> Result<f64, String>;
-    /// Like [`Self::evaluate`] with derivatives, but only the Jacobian rows that `select` picks:
-    /// `select` receives every constraint value (once) and pushes the indices of the rows wanted
-    /// onto its second argument (cleared), and row `k` of `jacobian` (`n` entries) is the
-    /// gradient of the `k`-th of them. The default evaluates the whole Jacobian and copies those
-    /// rows; an `Nlp` whose full Jacobian is costly to write overrides it.
-    fn evaluate_selected(
-        &mut self,
-        x: &[f64],
-        constraints: &mut [f64],
-        gradient: &mut [f64],
-        select: &mut dyn FnMut(&[f64], &mut Vec<usize>),
-        jacobian: &mut [f64],
-    ) -> Result<f64, String> {
-        let n = self.dimension();
-        let mut full = vec![0.0; n * self.constraint_count()];
-        let f = self.evaluate(x, constraints, Some((gradient, &mut full)))?;
-        let mut rows = Vec::new();
-        select(constraints, &mut rows);
-        for (k, &i) in rows.iter().enumerate() {
-            jacobian[k * n..(k + 1) * n].copy_from_slice(&full[i * n..(i + 1) * n]);
-        }
-        Ok(f)
-    }
-    /// A typical magnitude of each constraint (e.g. the width of the bound it encodes), in the
-    /// constraint's units. When given, the solver may leave out the constraints that are far from
-    /// active (`g_i < -SCREENING * scale_i`) and adds them back once they come close; `None` (the
-    /// default) hands every constraint to the solver.
-    fn constraint_scales(&self) -> Option<Vec<f64>> {
-        None
-    }
-    /// Whether [`Self::evaluate`] without derivatives gives bit for bit the values (objective and
-    /// constraints) of an evaluation with them, so that a solver may evaluate the values alone
-    /// where it asks for no derivatives (SLSQP's line-search trial points, half of which it
-    /// rejects) and the derivatives later at the same point. False by default.
-    fn values_match_derivatives(&self) -> bool {
-        false
-    }
-    /// Whether [`Self::evaluate`] without derivatives gives bit for bit the values of
-    /// [`Self::evaluate_selected`] (for an adaptor that differentiates through it). False by
-    /// default.
-    fn values_match_selected(&self) -> bool {
-        false
-    }
-}
-
-/// Constraints with `g_i < -SCREENING * scale_i` at the current point are left out of the
-/// solver's working set (see [`Nlp::constraint_scales`]).
-pub const SCREENING: f64 = 0.1;
-
-/// Rounds of working-set growth before every constraint is handed to the solver.
-const SCREENING_ROUNDS: usize = 4;
-
-/// What a solver returns: always a status and the best point it knows.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SolveOutcome {
-    /// how the solve ended
-    pub status: Status,
-    /// the best feasible point found (the initial point if nothing better was feasible)
-    pub x: Vec<f64>,
-    /// `f(x)`
-    pub objective: f64,
-    /// largest `max(0, g_i(x))`
-    pub max_violation: f64,
-    /// objective evaluations used
-    pub evaluations: usize,
-    /// wall time, s
-    pub seconds: f64,
-    /// the last evaluation error, if any
-    pub message: Option<String>,
-}
-
-/// A constrained NLP solver.
-pub trait NlpSolver {
-    /// Maximises `nlp` from `x0`.
-    fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome;
-}
 
 /// NLopt (bundled 2.9.1) with the scenario's `[solver]` settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -406,71 +315,5 @@ impl NloptSolver {
             message: s.message,
         };
         Attempt { outcome, initial_objective, end_constraints }
-    }
-}
-
-/// `g < -SCREENING * scale` (false for NaN: a constraint that cannot be judged stays in).
-fn far_from_active(g: f64, scale: f64) -> bool {
-    g < -SCREENING * scale
-}
-
-/// The constraints with `g_i >= -SCREENING * scale_i` (all of them without scales).
-fn initial_working_set(constraints: &[f64], scales: &[f64]) -> Vec<usize> {
-    if scales.len() != constraints.len() {
-        return (0..constraints.len()).collect();
-    }
-    (0..constraints.len()).filter(|&i| !far_from_active(constraints[i], scales[i])).collect()
-}
-
-/// Adds to `working` the constraints that came close to active at NLopt's final point; true if
-/// one of the left-out ones is violated there (beyond `tolerance`) or the point could not be
-/// evaluated, so that the solve must go on with them. A final point that satisfies the left-out
-/// constraints solves the full problem too: they are inactive there.
-fn grow(working: &mut Vec<usize>, constraints: &[f64], scales: &[f64], tolerance: f64) -> bool {
-    let m = scales.len();
-    let mut inside = vec![false; m];
-    for &i in working.iter() {
-        inside[i] = true;
-    }
-    let mut violated = constraints.len() != m;
-    for i in 0..m {
-        let c = constraints.get(i).copied().unwrap_or(f64::NAN);
-        if !inside[i] && !far_from_active(c, scales[i]) {
-            working.push(i);
-            violated |= c.is_nan() || c > tolerance;
-        }
-    }
-    working.sort_unstable();
-    violated
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_working_set_leaves_out_only_constraints_far_from_active() {
-        // scales 10: a constraint at -1 or above is close (SCREENING = 0.1), -5 is far
-        let scales = [10.0; 5];
-        let values = [-5.0, -0.5, 0.3, f64::NAN, -1.0];
-        assert_eq!(initial_working_set(&values, &scales), vec![1, 2, 3, 4]);
-        // without scales every constraint is handed over
-        assert_eq!(initial_working_set(&values, &[]), vec![0, 1, 2, 3, 4]);
-    }
-
-    #[test]
-    fn the_working_set_grows_and_asks_for_another_round_only_on_a_violation() {
-        let scales = [10.0; 4];
-        // a left-out constraint came close but holds: it joins, no new round
-        let mut working = vec![0, 1];
-        assert!(!grow(&mut working, &[-3.0, -3.0, -0.5, -9.0], &scales, 1e-6));
-        assert_eq!(working, vec![0, 1, 2]);
-        // a left-out constraint is violated: it joins and the solve goes on
-        assert!(grow(&mut working, &[-3.0, -3.0, -0.5, 0.2], &scales, 1e-6));
-        assert_eq!(working, vec![0, 1, 2, 3]);
-        // an end point that could not be evaluated: everything joins, another round
-        let mut working = vec![1];
-        assert!(grow(&mut working, &[], &scales, 1e-6));
-        assert_eq!(working, vec![0, 1, 2, 3]);
     }
 }

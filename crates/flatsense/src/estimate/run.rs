@@ -1,45 +1,19 @@
 //! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
 //! at `q0` and receives the planned physical inputs open-loop (no process noise), ranges are
 //! measured at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (`ekf` or `flat_ekf`) runs over
-//! them from `q_hat0 ~ N(q0, P0)`.
-//!
-//! Truth and predictions share one integrator, [`rk4_step`]: classical RK4 with step `dT` and the
-//! input at the step's start, middle and end (half-step samples `2i`, `2i + 1`, `2i + 2`).
+//! them from `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator
+//! ([`crate::model::rk4_step`]).
 
-use super::ekf::{Ekf, EstimateError, Estimator, EstimatorKind, state_error};
+use super::ekf::Ekf;
 use super::flat_ekf::FlatEkf;
-use crate::Real;
+use super::{EstimateError, Estimator, EstimatorKind, state_error};
 use crate::linalg::spd_inverse;
-use crate::model::FlatSystem;
-use crate::problem::Problem;
+use crate::model::{FlatSystem, rk4_step};
 use crate::sensor::RangeSensor;
 use crate::trajectory::Trajectory;
-use nalgebra::{DMatrix, DVector, SVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector, SymmetricEigen};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
-
-/// One RK4 step of `q' = f(q, u)` over `dt` seconds with the input `u0` at the start, `u_mid` at
-/// the middle and `u1` at the end of the step. Generic over the scalar, so that dual numbers give
-/// the exact Jacobian of the step (the EKF's `F`).
-pub fn rk4_step<M, T, const N: usize, const K: usize, const NE: usize>(
-    model: &M,
-    q: &SVector<T, N>,
-    u0: &SVector<T, K>,
-    u_mid: &SVector<T, K>,
-    u1: &SVector<T, K>,
-    dt: f64,
-) -> SVector<T, N>
-where
-    M: FlatSystem<N, K, NE>,
-    T: Real,
-{
-    let half = T::cst(0.5 * dt);
-    let k1 = model.dynamics(q, u0);
-    let k2 = model.dynamics(&(q + k1 * half), u_mid);
-    let k3 = model.dynamics(&(q + k2 * half), u_mid);
-    let k4 = model.dynamics(&(q + k3 * T::cst(dt)), u1);
-    q + (k1 + (k2 + k3) * T::cst(2.0) + k4) * T::cst(dt / 6.0)
-}
 
 /// The true states at `t_0 .. t_N`: from `traj.state[0]` (the plan's `q(t0) = q0`), the planned
 /// physical inputs `traj.input` applied open-loop, integrated by [`rk4_step`] with step `dT`.
@@ -111,7 +85,7 @@ pub struct FilterRun<const N: usize> {
 }
 
 /// The metrics of `estimator` against the true final state.
-pub fn summarize<M, E, const N: usize, const K: usize, const NE: usize>(
+pub fn final_metrics<M, E, const N: usize, const K: usize, const NE: usize>(
     model: &M,
     truth_final: &SVector<f64, N>,
     estimator: &E,
@@ -157,10 +131,40 @@ fn check_inputs<const N: usize, const K: usize, const NE: usize>(
     Ok(())
 }
 
-/// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = problem.info.prior^-1`:
+/// What a filter run reads besides the path and the measurements: the model, the sensor and the
+/// initial covariances.
+#[derive(Debug, Clone)]
+pub struct FilterSetup<'a, M, const N: usize, const NE: usize> {
+    /// the robot
+    pub model: &'a M,
+    /// the sensor
+    pub sensor: &'a RangeSensor,
+    /// `P0`, the covariance of the initial estimate of `q` (squared state units)
+    pub covariance: SMatrix<f64, N, N>,
+    /// `blkdiag(P0, extra variances)`, the covariance of the initial extended state
+    pub extended_covariance: SMatrix<f64, NE, NE>,
+}
+
+impl<'a, M, const N: usize, const NE: usize> FilterSetup<'a, M, N, NE> {
+    /// The setup of a problem's filters from the prior information of `q` and of `q_e` (their
+    /// inverses, which must be symmetric positive definite).
+    pub fn from_information(
+        model: &'a M,
+        sensor: &'a RangeSensor,
+        prior: &SMatrix<f64, N, N>,
+        extended_prior: &SMatrix<f64, NE, NE>,
+    ) -> Result<Self, EstimateError> {
+        let covariance = spd_inverse(prior).ok_or(EstimateError::NotPositiveDefinite { name: "P0", step: 0 })?;
+        let extended_covariance = spd_inverse(extended_prior)
+            .ok_or(EstimateError::NotPositiveDefinite { name: "blkdiag(P0, extra variances)", step: 0 })?;
+        Ok(Self { model, sensor, covariance, extended_covariance })
+    }
+}
+
+/// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
 /// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
 pub fn run_ekf<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+    setup: &FilterSetup<'_, M, N, NE>,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
@@ -168,24 +172,22 @@ pub fn run_ekf<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    check_inputs(&problem.info.sensor, traj, measurements)?;
-    let p0 = spd_inverse(&problem.info.prior).ok_or(EstimateError::NotPositiveDefinite { name: "P0", step: 0 })?;
-    let mut ekf = Ekf::new(*q_hat0, p0);
+    check_inputs(setup.sensor, traj, measurements)?;
+    let mut ekf = Ekf::new(*q_hat0, setup.covariance);
     let dt = traj.horizon.step;
     for (i, z) in measurements.iter().enumerate() {
         let u = &traj.input;
-        ekf.predict(&problem.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
-        ekf.update(&problem.info.sensor, z)?;
+        ekf.predict(setup.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
+        ekf.update(setup.sensor, z)?;
     }
     Ok(ekf)
 }
 
 /// Runs the `flat_ekf` over `t_1 .. t_N` from `q_hat0`, completed by the planned extended states
-/// at `t0` (`traj.extended_state[0][N..]`), with covariance `blkdiag(P0, extra variances) =
-/// problem.info.extended_prior^-1`: predict with the planned extended inputs, update with
-/// `measurements[i]` at `t_{i+1}`.
+/// at `t0` (`traj.extended_state[0][N..]`), with covariance `setup.extended_covariance`: predict
+/// with the planned extended inputs, update with `measurements[i]` at `t_{i+1}`.
 pub fn run_flat_ekf<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+    setup: &FilterSetup<'_, M, N, NE>,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
@@ -193,17 +195,15 @@ pub fn run_flat_ekf<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    check_inputs(&problem.info.sensor, traj, measurements)?;
-    let p_qe0 = spd_inverse(&problem.info.extended_prior)
-        .ok_or(EstimateError::NotPositiveDefinite { name: "blkdiag(P0, extra variances)", step: 0 })?;
+    check_inputs(setup.sensor, traj, measurements)?;
     let mut qe0 = traj.extended_state[0];
     qe0.fixed_rows_mut::<N>(0).copy_from(q_hat0);
-    let mut filter = FlatEkf::new(&problem.model, &qe0, &p_qe0)?;
+    let mut filter = FlatEkf::new(setup.model, &qe0, &setup.extended_covariance)?;
     let dt = traj.horizon.step;
     for (i, z) in measurements.iter().enumerate() {
         let ue = &traj.extended_input;
-        filter.predict(&problem.model, &ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2), dt)?;
-        filter.update(&problem.model, &problem.info.sensor, z)?;
+        filter.predict(setup.model, &ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2), dt)?;
+        filter.update(setup.model, setup.sensor, z)?;
     }
     Ok(filter)
 }
@@ -212,7 +212,7 @@ where
 /// from [`measurements`]) from the initial estimate `q_hat0`, and returns its metrics at `t_f`.
 pub fn run_estimator<M, const N: usize, const K: usize, const NE: usize>(
     kind: EstimatorKind,
-    problem: &Problem<M, N, K, NE>,
+    setup: &FilterSetup<'_, M, N, NE>,
     traj: &Trajectory<f64, N, K, NE>,
     truth: &[SVector<f64, N>],
     measurements: &[DVector<f64>],
@@ -221,15 +221,15 @@ pub fn run_estimator<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    check_inputs(&problem.info.sensor, traj, measurements)?;
+    check_inputs(setup.sensor, traj, measurements)?;
     let steps = traj.horizon.steps;
     let Some(truth_final) = truth.get(steps).filter(|_| truth.len() == steps + 1) else {
         return Err(EstimateError::Dimension { what: "true states", expected: steps + 1, found: truth.len() });
     };
     match kind {
-        EstimatorKind::Ekf => summarize(&problem.model, truth_final, &run_ekf(problem, traj, measurements, q_hat0)?),
+        EstimatorKind::Ekf => final_metrics(setup.model, truth_final, &run_ekf(setup, traj, measurements, q_hat0)?),
         EstimatorKind::FlatEkf => {
-            summarize(&problem.model, truth_final, &run_flat_ekf(problem, traj, measurements, q_hat0)?)
+            final_metrics(setup.model, truth_final, &run_flat_ekf(setup, traj, measurements, q_hat0)?)
         }
     }
 }
