@@ -19,12 +19,19 @@
 //! ```
 
 mod config;
+mod input;
+mod limits;
 mod validate;
 
 pub use config::{
     Algorithm, BoundsConfig, ConstraintRows, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig,
     ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, RandomConfig, RobotConfig, Scenario,
     SensorConfig, SolverConfig, SplineConfig, TimingConfig,
+};
+pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
+pub use limits::{
+    BYTES_PER_PATH, FALLBACK_MEMORY_BUDGET, MAX_PATHS, MAX_RUNS, check_experiment_size, experiment_memory_estimate,
+    memory_budget,
 };
 pub use validate::MARKER_TOLERANCE;
 
@@ -122,8 +129,7 @@ impl Scenario {
         if let Some(text) = Self::builtin(name_or_path) {
             return Self::from_toml_str(text);
         }
-        let text = std::fs::read_to_string(name_or_path)
-            .map_err(|error| ScenarioError::Io { path: name_or_path.to_owned(), message: error.to_string() })?;
+        let text = read_input_file(std::path::Path::new(name_or_path), "scenario file")?;
         Self::from_toml_str(&text)
     }
 

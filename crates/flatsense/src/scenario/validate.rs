@@ -312,6 +312,7 @@ impl Scenario {
         if let Some(paths) = experiment.paths {
             at_least_one("experiment.paths", paths)?;
         }
+        super::check_experiment_size(self.paths(), experiment.runs, "experiment.paths", "experiment.runs")?;
         let methods = &experiment.methods;
         let valid = METHOD_NAMES.join(", ");
         if methods.is_empty() {
