@@ -1,7 +1,8 @@
 //! `flatsense`: the command-line interface of the flatsense library.
 //!
 //! Every subcommand takes the scenario (a built-in name or a TOML path) as its first argument.
-//! Errors print their chain of causes and exit with code 2.
+//! Errors print their chain of causes and exit with code 2; an experiment in which every path
+//! failed exits with code 3 (its folder is still written: `results.json` holds the errors).
 
 mod commands;
 mod figures;
@@ -15,7 +16,7 @@ use std::process::ExitCode;
 
 /// Active sensing for differentially flat robots (AS and AS-FL Constructibility Gramians).
 #[derive(Debug, Parser)]
-#[command(name = "flatsense", version, about)]
+#[command(name = "flatsense", version, about, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -80,6 +81,11 @@ enum ScenarioAction {
     },
 }
 
+/// The exit codes, shown by `--help`.
+const EXIT_CODES: &str = "Exit codes: 0 success; 2 an error (bad input, an output that cannot be written, \
+a folder in use or holding another run); 3 an experiment in which every path failed (no finite \
+estimate on any path; the folder is written and its results.json holds the errors).";
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Evaluate { scenario, plan, json } => commands::evaluate::run(&scenario, &plan, json),
@@ -109,7 +115,8 @@ fn main() -> ExitCode {
             for cause in e.chain().skip(1) {
                 eprintln!("  caused by: {cause}");
             }
-            ExitCode::from(2)
+            let all_failed = e.downcast_ref::<commands::experiment::AllPathsFailed>().is_some();
+            ExitCode::from(if all_failed { 3 } else { 2 })
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The plan file format: `{"control_points": [[x, y], ...], ...}` (other keys are ignored).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
+use flatsense::scenario::{ScenarioError, read_input_file};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -9,9 +10,14 @@ struct PlanFile {
     control_points: Vec<Vec<f64>>,
 }
 
-/// Reads the control points of a plan file.
+/// Reads the control points of a plan file (size-capped and with a time limit on FIFOs and
+/// devices, see [`read_input_file`]).
 pub fn read_control_points(path: &Path) -> Result<Vec<Vec<f64>>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read plan file {}", path.display()))?;
+    let text = read_input_file(path, "plan file").map_err(|error| match error {
+        // The library's I/O error says "scenario file"; this one is a plan file.
+        ScenarioError::Io { path, message } => anyhow!("cannot read plan file {path}: {message}"),
+        other => anyhow!(other),
+    })?;
     parse_control_points(&text).with_context(|| format!("invalid plan file {}", path.display()))
 }
 

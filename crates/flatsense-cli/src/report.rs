@@ -1,38 +1,7 @@
-//! Reports of an experiment: GitHub-markdown tables, a self-contained HTML page with the figures
-//! inlined, and atomic file writes.
+//! Reports of an experiment: GitHub-markdown tables and a self-contained HTML page with the
+//! figures inlined.
 
 use std::fmt::Write as _;
-use std::fs;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
-
-use anyhow::{Context, Result, anyhow};
-
-/// Writes `bytes` to `path` atomically: to `<file name>.tmp` in the same folder, flushed to disk,
-/// then renamed over `path`. Readers never see a half-written file; on error the temporary file
-/// is removed and `path` is left as it was.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = tmp_sibling(path, ".tmp")?;
-    let written = (|| -> std::io::Result<()> {
-        let mut file = fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if let Err(error) = written {
-        // Best effort: the temporary file may not exist.
-        let _ = fs::remove_file(&tmp);
-        return Err(error).with_context(|| format!("cannot write {}", path.display()));
-    }
-    Ok(())
-}
-
-/// `path` with `suffix` appended to its file name (`out/fig1.svg` -> `out/fig1.svg.tmp`).
-pub fn tmp_sibling(path: &Path, suffix: &str) -> Result<PathBuf> {
-    let mut name = path.file_name().ok_or_else(|| anyhow!("{} is not a file path", path.display()))?.to_os_string();
-    name.push(suffix);
-    Ok(path.with_file_name(name))
-}
 
 /// A GitHub-markdown table: `header` then `rows`, columns padded to a common width. Rows shorter
 /// than the widest row are padded with empty cells; `|` in a cell is escaped and line breaks
@@ -147,13 +116,6 @@ mod tests {
         cells.iter().map(|c| (*c).to_owned()).collect()
     }
 
-    fn unique_dir(name: &str) -> PathBuf {
-        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
-        let dir = std::env::temp_dir().join(format!("flatsense-report-{name}-{}-{nanos}", std::process::id()));
-        fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
     #[test]
     fn markdown_table_two_by_two() {
         let table =
@@ -195,27 +157,5 @@ mod tests {
     #[test]
     fn escape_html_all_specials() {
         assert_eq!(escape_html("a<b>&\"c'"), "a&lt;b&gt;&amp;&quot;c&#39;");
-    }
-
-    #[test]
-    fn write_atomic_replaces_and_leaves_no_tmp() {
-        let dir = unique_dir("atomic");
-        let path = dir.join("report.html");
-        write_atomic(&path, b"first").unwrap();
-        write_atomic(&path, b"second").unwrap();
-        assert_eq!(fs::read(&path).unwrap(), b"second");
-        let names: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("report.html")]);
-        fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn write_atomic_into_missing_folder_fails_cleanly() {
-        let dir = unique_dir("missing");
-        let path = dir.join("no-such-folder").join("x.txt");
-        let error = write_atomic(&path, b"x").unwrap_err();
-        assert!(format!("{error:#}").contains("x.txt"), "{error:#}");
-        assert!(write_atomic(Path::new("/"), b"x").is_err());
-        fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -3,11 +3,11 @@
 
 use super::{load, num};
 use crate::figures::plan_figure;
+use crate::output;
 use crate::plan_file::read_control_points;
-use crate::report::write_atomic;
 use anyhow::{Context, Result};
 use flatsense::gramian::Method;
-use flatsense::plan::{InitialGuess, PlanOutcome};
+use flatsense::plan::{InitialGuess, PlanOutcome, Status};
 use flatsense::problem::AnyProblem;
 use serde_json::{Value, json};
 use std::path::Path;
@@ -33,7 +33,9 @@ pub fn positions(problem: &AnyProblem, points: &[Vec<f64>]) -> Vec<[f64; 2]> {
     problem.evaluate(points).map(|e| e.positions).unwrap_or_default()
 }
 
-/// Runs the subcommand.
+/// Runs the subcommand. Every requested output (`--out`, `--svg`) is checked before the solve
+/// (its folder exists, it is absent or a regular file, no two name the same file), staged to a
+/// temporary file, and renamed into place only once all are written: on any error none is left.
 pub fn run(
     scenario: &str,
     method: &str,
@@ -45,6 +47,9 @@ pub fn run(
 ) -> Result<()> {
     let (s, problem) = load(scenario)?;
     let method: Method = method.parse().context("--method")?;
+    let targets: Vec<(&str, &Path)> =
+        [("--out", out), ("--svg", svg)].into_iter().filter_map(|(flag, path)| path.map(|p| (flag, p))).collect();
+    output::check_targets(&targets)?;
     let guess_points;
     let guess = match initial_guess {
         Some(path) => {
@@ -55,18 +60,26 @@ pub fn run(
     };
     let outcome = problem.plan(method, guess).context("initial guess")?;
     let value = plan_json(&outcome);
+    let mut staged = Vec::new();
     if let Some(path) = out {
-        write_atomic(path, format!("{}\n", serde_json::to_string_pretty(&value)?).as_bytes())?;
+        staged.push(output::stage("--out", path, format!("{}\n", serde_json::to_string_pretty(&value)?).as_bytes())?);
     }
     if let Some(path) = svg {
         let bounds = box_of(&s);
-        plan_figure(
+        let figure = plan_figure(
             &positions(&problem, &outcome.control_points),
             &positions(&problem, &outcome.initial_guess),
             &s.sensor.markers,
             bounds,
-            path,
         )?;
+        staged.push(figure.stage_svg("--svg", path)?);
+    }
+    output::commit(staged)?;
+    if outcome.status == Status::TimeLimit {
+        eprintln!(
+            "warning: the solve stopped at solver.max_seconds (status time_limit): the plan depends on \
+             the machine's speed and load, and another run may differ"
+        );
     }
     if json {
         crate::outln!("{}", serde_json::to_string(&value)?);

@@ -1,0 +1,83 @@
+//! The arguments of `flatsense experiment` and the settings they resolve to, with every count
+//! bounded before anything is allocated.
+
+use anyhow::{Context, Result, bail};
+use flatsense::experiment::{ExperimentSettings, PathMethod};
+use flatsense::scenario::{Scenario, check_experiment_size};
+use std::path::PathBuf;
+
+/// Most worker threads: far above the cores of any machine this runs on; a larger count is a
+/// typing error that would only exhaust the thread stacks.
+pub const MAX_THREADS: usize = 1024;
+
+/// Arguments of `flatsense experiment`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// scenario: `unicycle`, `quadrotor` or a path to a TOML file
+    pub scenario: String,
+    /// number of paths (default: the scenario's experiment.paths; 100 unicycle, 10 quadrotor)
+    #[arg(long)]
+    pub paths: Option<usize>,
+    /// master seed (default: the scenario's experiment.seed)
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// estimator runs per path (default: the scenario's experiment.runs, 20)
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// comma-separated methods among random, as, as-fl, as-fl-brunovsky, as-fl-corrected
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// worker threads (default: all cores, at most 1024); results do not depend on it
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// output folder (default: results/<scenario name as a slug>-<seed>/); its parent must exist
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// replace an output folder that holds a different run, or files that are not a run
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The experiment's settings: the scenario's, overridden by the flags given.
+pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
+    let names = args.methods.clone().unwrap_or_else(|| s.experiment.methods.clone());
+    if names.is_empty() {
+        bail!("--methods is empty");
+    }
+    let mut methods = Vec::new();
+    for name in &names {
+        let m = PathMethod::parse(name.trim()).with_context(|| {
+            format!("--methods: unknown method `{name}` (expected random, as, as-fl, as-fl-brunovsky, as-fl-corrected)")
+        })?;
+        if methods.contains(&m) {
+            bail!("--methods: `{name}` is listed twice");
+        }
+        methods.push(m);
+    }
+    let paths = args.paths.unwrap_or_else(|| s.paths());
+    let runs = args.runs.unwrap_or(s.experiment.runs);
+    if paths == 0 {
+        bail!("--paths = 0: at least one path is needed");
+    }
+    if runs == 0 {
+        bail!("--runs = 0: at least one estimator run is needed");
+    }
+    // The scenario's own counts were checked when it was validated; a flag names itself.
+    let field_paths = if args.paths.is_some() { "--paths" } else { "experiment.paths" };
+    let field_runs = if args.runs.is_some() { "--runs" } else { "experiment.runs" };
+    check_experiment_size(paths, runs, field_paths, field_runs)?;
+    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods })
+}
+
+/// The number of worker threads: `--threads`, else every core (up to [`MAX_THREADS`]).
+pub fn threads(args: &Args) -> Result<usize> {
+    let cores = || std::thread::available_parallelism().map_or(1, |n| n.get()).min(MAX_THREADS);
+    let threads = args.threads.unwrap_or_else(cores);
+    if threads == 0 {
+        bail!("--threads = 0: at least one thread is needed");
+    }
+    if threads > MAX_THREADS {
+        bail!("--threads = {threads} is more than the limit of {MAX_THREADS}");
+    }
+    Ok(threads)
+}

@@ -1,0 +1,13 @@
+//! `flatsense experiment <scenario> [--paths N] [--seed S] [--runs M] [--methods random,as,as-fl,...]
+//! [--threads K] [--out DIR] [--force]`: the letter's Monte-Carlo study (Fig. 1).
+
+mod args;
+mod identity;
+mod outcome;
+mod record;
+mod run;
+mod tables;
+
+pub use args::Args;
+pub use outcome::AllPathsFailed;
+pub use run::run;

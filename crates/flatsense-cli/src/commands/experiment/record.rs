@@ -1,0 +1,124 @@
+//! A finished experiment and its `results.json`: every path's methods and metrics, the summary,
+//! the comparisons, and the run's identity with the scenario it ran.
+
+use flatsense::estimate::EstimatorKind;
+use flatsense::experiment::{ExperimentSettings, MethodResult, PathResult, Summary};
+use flatsense::problem::AnyProblem;
+use flatsense::scenario::Scenario;
+use serde_json::{Value, json};
+
+/// Everything an experiment computed, and what identifies it.
+pub struct Run<'a> {
+    /// The scenario as loaded.
+    pub scenario: &'a Scenario,
+    /// Its Problem 1.
+    pub problem: &'a AnyProblem,
+    /// Paths, runs, seed and methods.
+    pub settings: &'a ExperimentSettings,
+    /// The fully resolved scenario TOML ([`super::identity::scenario_toml`]).
+    pub scenario_toml: &'a str,
+    /// Its SHA-256 (hex).
+    pub scenario_hash: &'a str,
+    /// `results.json`'s `run` ([`super::identity::run_identity`]).
+    pub identity: &'a Value,
+    /// One result per path, in index order.
+    pub results: &'a [PathResult],
+    /// Means, standard deviations and comparisons.
+    pub summary: &'a Summary,
+    /// Wall time of the computation, s.
+    pub wall: f64,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
+    match m {
+        Some(m) => json!({
+            "rms_final": m.rms_final,
+            "rms_final_median": m.rms_final_median,
+            "rms_position_final": m.rms_position_final,
+            "lambda_min_info": m.lambda_min_info,
+            "failed_runs": m.failed_runs,
+        }),
+        None => Value::Null,
+    }
+}
+
+fn method_json(r: &MethodResult) -> Value {
+    let mut v = json!({
+        "control_points": r.control_points,
+        "status": r.status.name(),
+        "iterations": r.iterations,
+        "solve_seconds": r.solve_seconds,
+        "objective": r.objective,
+        "lambda_min_gramian": r.lambda_min_gramian,
+        "message": r.message,
+    });
+    for kind in EstimatorKind::ALL {
+        v[kind.name()] = metrics_json(r.estimators.get(&kind).unwrap_or(&None));
+    }
+    v
+}
+
+fn summary_json(summary: &Summary) -> (Value, Value) {
+    let mut methods = serde_json::Map::new();
+    for (m, table) in &summary.methods {
+        let t: serde_json::Map<String, Value> = table
+            .iter()
+            .map(|(k, ms)| (k.clone(), json!({"mean": ms.mean, "std": ms.std, "count": ms.count})))
+            .collect();
+        methods.insert(m.name().to_string(), Value::Object(t));
+    }
+    let comparisons = summary
+        .comparisons
+        .iter()
+        .map(|c| {
+            json!({
+                "a": c.a.name(), "b": c.b.name(), "metric": c.metric.name(), "estimator": c.reading.name(),
+                "improvement_percent": c.improvement_percent, "p_value": c.p_value,
+            })
+        })
+        .collect();
+    (Value::Object(methods), Value::Array(comparisons))
+}
+
+/// The command line as typed.
+pub fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+/// The cores of this machine.
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The content of `results.json`. Its keys are a contract: add, never rename.
+pub fn results_json(run: &Run<'_>) -> Value {
+    let (summary_value, comparisons) = summary_json(run.summary);
+    let paths: Vec<Value> = run
+        .results
+        .iter()
+        .map(|p| {
+            let methods: serde_json::Map<String, Value> =
+                p.methods.iter().map(|(m, r)| (m.name().to_string(), method_json(r))).collect();
+            json!({"index": p.index, "methods": methods, "error": p.error})
+        })
+        .collect();
+    let summary = run.summary;
+    json!({
+        "scenario": run.scenario.name,
+        "scenario_hash": run.scenario_hash,
+        "scenario_toml": run.scenario_toml,
+        "seed": run.settings.seed,
+        "run": run.identity,
+        "command": command_line(),
+        "threads": run.threads,
+        "cores": cores(),
+        "wall_seconds": run.wall,
+        "failed_paths": summary.failed_paths,
+        "excluded": summary.excluded.iter().map(|(m, n)| (m.name().to_string(), json!(n))).collect::<serde_json::Map<_, _>>(),
+        "paths": paths,
+        "summary": summary_value,
+        "comparisons": comparisons,
+    })
+}

@@ -1,0 +1,161 @@
+//! Running `flatsense experiment`: the output folder checked and locked first, the paths computed
+//! in parallel, the whole folder written aside and renamed into place, then the summary.
+
+use super::Args;
+use super::args::{settings, threads};
+use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
+use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
+use super::record::{Run, command_line, cores, results_json};
+use super::tables::{fig1_table, pairwise_table, panels};
+use crate::commands::load;
+use crate::figures::{PathSet, fig1, paths_figure};
+use crate::output::{self, OutputFolder};
+use crate::report::{Table, html_report, markdown_table};
+use anyhow::{Context, Result};
+use flatsense::estimate::EstimatorKind;
+use flatsense::experiment::{PathResult, Reading, summarize};
+use flatsense::with_problem;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::Path;
+use std::time::Instant;
+
+/// Runs the subcommand. Every check that can fail on the inputs (counts, threads, the output
+/// folder, its lock, the identity of a run already there) comes before the computation.
+pub fn run(args: Args) -> Result<()> {
+    let (s, problem) = load(&args.scenario)?;
+    let settings = settings(&s, &args)?;
+    let threads = threads(&args)?;
+    let (dir, create_parent) = match &args.out {
+        Some(dir) => (dir.clone(), false),
+        None => (default_folder(&s, settings.seed), true),
+    };
+    let folder = OutputFolder::claim("--out", &dir, create_parent)?;
+    let scenario_toml = scenario_toml(&s);
+    let scenario_hash = sha256_hex(&scenario_toml);
+    let identity = run_identity(&s, &settings, &scenario_hash);
+    check_folder("--out", &dir, &identity, args.force)?;
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads")?;
+    let bar = ProgressBar::new(settings.paths as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} paths, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} experiment", s.name));
+    let start = Instant::now();
+    let results: Vec<PathResult> = pool.install(|| {
+        (0..settings.paths)
+            .into_par_iter()
+            .map(|i| {
+                let r = with_problem!(&problem, |p| p.experiment_path(&settings, i));
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let summary = summarize(&results, &settings.methods);
+    let run = Run {
+        scenario: &s,
+        problem: &problem,
+        settings: &settings,
+        scenario_toml: &scenario_toml,
+        scenario_hash: &scenario_hash,
+        identity: &identity,
+        results: &results,
+        summary: &summary,
+        wall,
+        threads,
+    };
+    folder.replace_with(|temp| write_files(temp, &run))?;
+    print_summary(&run, folder.path());
+    let time_limited = time_limited_solves(&results);
+    if time_limited > 0 {
+        eprintln!("{}", time_limit_warning(time_limited));
+    }
+    match all_paths_failed(&results) {
+        Some(failed) => Err(failed.into()),
+        None => Ok(()),
+    }
+}
+
+/// Writes every file of the run into `dir` (the temporary folder).
+fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
+    let (s, settings, summary) = (run.scenario, run.settings, run.summary);
+    let write = |name: &str, bytes: &[u8]| output::write_file("--out", &dir.join(name), bytes);
+    let letter = fig1_table(summary, &settings.methods, Reading::Letter);
+    let all_ekf = fig1_table(summary, &settings.methods, Reading::With(EstimatorKind::Ekf));
+    let pairwise = pairwise_table(summary, Reading::Letter);
+    let failed = format!(
+        "Paths without a random feasible path: {}. Paths left out per method (no complete estimate): {}.",
+        summary.failed_paths.len(),
+        summary.excluded.iter().map(|(m, n)| format!("{} {n}", m.name())).collect::<Vec<_>>().join(", ")
+    );
+    let md = format!(
+        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
+         ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
+         ## Every path estimated with the same `ekf` (comparing paths, not filters)\n\n{}\n\
+         ## Pairwise comparisons (letter pairing; p < 1e-4 shown as 0)\n\n{}\n",
+        s.name,
+        command_line(),
+        settings.paths,
+        settings.runs,
+        settings.seed,
+        run.threads,
+        cores(),
+        run.wall,
+        failed,
+        markdown_table(&letter.0, &letter.1),
+        markdown_table(&all_ekf.0, &all_ekf.1),
+        markdown_table(&pairwise.0, &pairwise.1),
+    );
+    let fig1 = fig1(&panels(summary, &settings.methods))?;
+    fig1.write("--out", &dir.join("fig1.svg"), &dir.join("fig1.png"))?;
+    let sets: Vec<PathSet> = settings
+        .methods
+        .iter()
+        .map(|&m| PathSet {
+            method: m.name().to_string(),
+            paths: run.results.iter().filter_map(|p| p.methods.get(&m)).map(|r| positions(run, r)).collect(),
+        })
+        .collect();
+    let bounds = crate::commands::plan::box_of(s);
+    let paths = paths_figure(&sets, &s.sensor.markers, bounds)?;
+    paths.write("--out", &dir.join("paths.svg"), &dir.join("paths.png"))?;
+    let tables: Vec<Table> = vec![
+        ("Fig. 1 table, the letter's pairing".into(), letter.0, letter.1),
+        ("Every path estimated with ekf".into(), all_ekf.0, all_ekf.1),
+        ("Pairwise comparisons (letter pairing)".into(), pairwise.0, pairwise.1),
+    ];
+    let svgs = vec![
+        ("Fig. 1: RMS of the final error, information, optimisation time".to_string(), fig1.svg),
+        ("Every path per method".to_string(), paths.svg),
+    ];
+    let html = html_report(&format!("flatsense: {} experiment", s.name), &command_line(), cores(), &tables, &svgs);
+    write("report.html", html.as_bytes())?;
+    write("summary.md", md.as_bytes())?;
+    write("results.json", format!("{}\n", serde_json::to_string_pretty(&results_json(run))?).as_bytes())
+}
+
+/// The sampled positions of one method's path (none when it cannot be evaluated).
+fn positions(run: &Run<'_>, r: &flatsense::experiment::MethodResult) -> Vec<[f64; 2]> {
+    run.problem.evaluate(&r.control_points).map(|e| e.positions).unwrap_or_default()
+}
+
+/// The Fig. 1 table and a one-line account on stdout.
+fn print_summary(run: &Run<'_>, dir: &Path) {
+    let (header, rows) = fig1_table(run.summary, &run.settings.methods, Reading::Letter);
+    crate::outln!("{}", markdown_table(&header, &rows).trim_end());
+    crate::outln!(
+        "\n{}: {} paths x {} runs in {:.2} s wall on {} threads; results in {}",
+        run.scenario.name,
+        run.settings.paths,
+        run.settings.runs,
+        run.wall,
+        run.threads,
+        dir.display()
+    );
+}

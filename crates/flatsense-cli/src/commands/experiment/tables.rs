@@ -1,0 +1,165 @@
+//! The tables and the Fig. 1 panels of an experiment, from its summary: the letter's pairing,
+//! every path with the same `ekf`, and the pairwise comparisons.
+
+use crate::figures::{Bar, Panel};
+use flatsense::experiment::stats::display_p_value;
+use flatsense::experiment::{Metric, PathMethod, Reading, Summary, summary_key};
+
+/// A table: header cells and rows of cells.
+pub type Cells = (Vec<String>, Vec<Vec<String>>);
+
+/// `mean ± std` of a summary entry, `n/a` when absent.
+fn fmt_ms(summary: &Summary, m: PathMethod, key: &str) -> String {
+    summary
+        .methods
+        .get(&m)
+        .and_then(|t| t.get(key))
+        .map_or("n/a".into(), |ms| format!("{:.4} ± {:.4}", ms.mean, ms.std))
+}
+
+/// The improvement and p-value cells of the comparison of `a` with `b` (empty when absent).
+fn comparison(summary: &Summary, a: PathMethod, b: PathMethod, metric: Metric, reading: Reading) -> (String, String) {
+    summary.comparisons.iter().find(|c| c.a == a && c.b == b && c.metric == metric && c.reading == reading).map_or(
+        ("".into(), "".into()),
+        |c| {
+            (
+                c.improvement_percent.map_or("n/a".into(), |x| format!("{x:+.1} %")),
+                c.p_value.map_or("n/a".into(), display_p_value),
+            )
+        },
+    )
+}
+
+/// The Fig. 1 table for one reading of the estimator metrics.
+pub fn fig1_table(summary: &Summary, methods: &[PathMethod], reading: Reading) -> Cells {
+    let header: Vec<String> = [
+        "method",
+        "estimator",
+        "RMS(e_f)",
+        "vs random",
+        "p",
+        "median RMS(e_f)",
+        "λmin(P⁻¹(t_f))",
+        "vs random",
+        "p",
+        "λmin(G_c) exact",
+        "solve time (s)",
+        "vs AS",
+        "p",
+    ]
+    .map(String::from)
+    .to_vec();
+    let random = PathMethod::Random;
+    let exact = PathMethod::Plan(flatsense::gramian::Method::As);
+    let rows = methods
+        .iter()
+        .map(|&m| {
+            let estimator = match reading {
+                Reading::With(k) => k.name().to_string(),
+                _ => m.letter_estimator().name().to_string(),
+            };
+            let (ri, rp) = if m == random {
+                Default::default()
+            } else {
+                comparison(summary, m, random, Metric::RmsFinal, reading)
+            };
+            let (li, lp) = if m == random {
+                Default::default()
+            } else {
+                comparison(summary, m, random, Metric::LambdaMinInfo, reading)
+            };
+            let (ti, tp) = if m == random || m == exact {
+                Default::default()
+            } else {
+                comparison(summary, m, exact, Metric::SolveSeconds, Reading::Path)
+            };
+            vec![
+                m.name().to_string(),
+                estimator,
+                fmt_ms(summary, m, &summary_key(Metric::RmsFinal, reading)),
+                ri,
+                rp,
+                fmt_ms(summary, m, &summary_key(Metric::RmsFinalMedian, reading)),
+                fmt_ms(summary, m, &summary_key(Metric::LambdaMinInfo, reading)),
+                li,
+                lp,
+                fmt_ms(summary, m, Metric::LambdaMinGramian.name()),
+                fmt_ms(summary, m, Metric::SolveSeconds.name()),
+                ti,
+                tp,
+            ]
+        })
+        .collect();
+    (header, rows)
+}
+
+/// The pairwise comparisons of `reading` and of the path metrics (solve time, Gramian).
+pub fn pairwise_table(summary: &Summary, reading: Reading) -> Cells {
+    let header: Vec<String> =
+        ["a", "b", "metric", "estimator", "improvement of a over b", "p (rank-sum)"].map(String::from).to_vec();
+    let rows = summary
+        .comparisons
+        .iter()
+        .filter(|c| c.reading == reading || c.reading == Reading::Path)
+        .map(|c| {
+            vec![
+                c.a.name().to_string(),
+                c.b.name().to_string(),
+                c.metric.name().to_string(),
+                c.reading.name().to_string(),
+                c.improvement_percent.map_or("n/a".into(), |x| format!("{x:+.2} %")),
+                c.p_value.map_or("n/a".into(), display_p_value),
+            ]
+        })
+        .collect();
+    (header, rows)
+}
+
+/// The three panels of Fig. 1: RMS of the final error and information (letter pairing, against
+/// random), solve time (against AS).
+pub fn panels(summary: &Summary, methods: &[PathMethod]) -> Vec<Panel> {
+    let random = PathMethod::Random;
+    let exact = PathMethod::Plan(flatsense::gramian::Method::As);
+    let bars = |metric: Metric, reading: Reading, against: PathMethod| -> Vec<Bar> {
+        methods
+            .iter()
+            .filter(|&&m| metric != Metric::SolveSeconds || m != random)
+            .map(|&m| {
+                let ms = summary.methods.get(&m).and_then(|t| t.get(&summary_key(metric, reading)));
+                let annotation = if m == against || (against == exact && m == random) {
+                    None
+                } else {
+                    summary
+                        .comparisons
+                        .iter()
+                        .find(|c| c.a == m && c.b == against && c.metric == metric && c.reading == reading)
+                        .and_then(|c| c.improvement_percent)
+                        .map(|x| format!("{x:+.1} %"))
+                };
+                Bar {
+                    label: m.name().to_string(),
+                    mean: ms.map_or(f64::NAN, |v| v.mean),
+                    std: ms.map_or(f64::NAN, |v| v.std),
+                    annotation,
+                }
+            })
+            .collect()
+    };
+    vec![
+        Panel {
+            title: "RMS(e_f), letter pairing".into(),
+            y_label: "RMS of the final error".into(),
+            bars: bars(Metric::RmsFinal, Reading::Letter, random),
+        },
+        Panel {
+            title: "λmin(P⁻¹(t_f)), letter pairing".into(),
+            y_label: "smallest eigenvalue of the information".into(),
+            bars: bars(Metric::LambdaMinInfo, Reading::Letter, random),
+        },
+        Panel {
+            title: "optimisation time".into(),
+            y_label: "solve time (s)".into(),
+            bars: bars(Metric::SolveSeconds, Reading::Path, exact),
+        },
+    ]
+}
