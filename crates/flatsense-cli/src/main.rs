@@ -9,6 +9,8 @@ mod figures;
 mod output;
 mod plan_file;
 mod report;
+#[cfg(test)]
+mod testing;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

@@ -3,72 +3,17 @@
 //! with every output file, results independent of `--threads`, the refusal to overwrite another
 //! run, and bad inputs that exit with code 2, without a panic and without leaving a file behind.
 
+mod common;
+
+use common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir};
 use flatsense::scenario::Scenario;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// Runs the binary with `args`.
-fn flatsense(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flatsense")).args(args).output().expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Asserts exit code 0 and returns stdout.
-fn success(args: &[&str]) -> String {
-    let o = flatsense(args);
-    assert_eq!(o.status.code(), Some(0), "flatsense {}:\n{}", args.join(" "), stderr(&o));
-    stdout(&o)
-}
-
-/// Asserts exit code 2, no panic, and every needle in stderr; returns stderr.
-fn failure(args: &[&str], needles: &[&str]) -> String {
-    let o = flatsense(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "flatsense {} should fail:\n{err}", args.join(" "));
-    assert!(!err.contains("panicked"), "flatsense {} panicked:\n{err}", args.join(" "));
-    assert!(err.starts_with("error: "), "flatsense {}: {err}", args.join(" "));
-    for needle in needles {
-        assert!(err.contains(needle), "flatsense {}: {needle:?} is not in\n{err}", args.join(" "));
-    }
-    err
-}
-
-/// A fresh, empty folder under the system's temporary folder, unique to this test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flatsense-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
-    dir
-}
-
-fn path_str(p: &Path) -> &str {
-    p.to_str().expect("a UTF-8 temporary path")
-}
+use std::path::Path;
+use std::process::Command;
 
 /// A shipped file of the repository.
 fn repository_file(relative: &str) -> String {
     format!("{}/../../{relative}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Exactly one JSON value in `text` (and nothing else but whitespace); it must be an object.
-fn one_object(text: &str) -> serde_json::Map<String, Value> {
-    let values: Vec<Value> = serde_json::Deserializer::from_str(text)
-        .into_iter::<Value>()
-        .collect::<Result<_, _>>()
-        .unwrap_or_else(|e| panic!("not JSON ({e}):\n{text}"));
-    assert_eq!(values.len(), 1, "expected one JSON value:\n{text}");
-    match values.into_iter().next() {
-        Some(Value::Object(map)) => map,
-        other => panic!("expected a JSON object, found {other:?}"),
-    }
 }
 
 fn number(v: &Value, what: &str) -> f64 {

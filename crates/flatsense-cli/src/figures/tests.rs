@@ -2,17 +2,11 @@
 //! degenerate inputs drawn without a panic.
 
 use super::*;
+use crate::testing::{names, unique_dir};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
-
-fn unique_dir(name: &str) -> PathBuf {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
-    let dir = std::env::temp_dir().join(format!("flatsense-figures-{name}-{}-{nanos}", std::process::id()));
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn bar(label: &str, mean: f64, std: f64, annotation: Option<&str>) -> Bar {
     Bar { label: label.to_owned(), mean, std, annotation: annotation.map(str::to_owned) }
@@ -62,17 +56,14 @@ fn assert_png(path: &Path) {
 }
 
 fn assert_only_files(dir: &Path, expected: &[&str]) {
-    let mut names: Vec<String> =
-        fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    names.sort();
     let mut expected: Vec<String> = expected.iter().map(|s| (*s).to_owned()).collect();
     expected.sort();
-    assert_eq!(names, expected);
+    assert_eq!(names(dir), expected);
 }
 
 #[test]
 fn fig1_writes_svg_with_labels_and_png() {
-    let dir = unique_dir("fig1");
+    let dir = unique_dir("figures-fig1");
     let (svg_path, png_path) = (dir.join("fig1.svg"), dir.join("fig1.png"));
     fig1(&letter_like_panels()).unwrap().write("--out", &svg_path, &png_path).unwrap();
     let svg = fs::read_to_string(&svg_path).unwrap();
@@ -101,7 +92,7 @@ fn fig1_writes_svg_with_labels_and_png() {
 
 #[test]
 fn fig1_escapes_labels() {
-    let dir = unique_dir("escape");
+    let dir = unique_dir("figures-escape");
     let panels = vec![Panel {
         title: "a<b & c".to_owned(),
         y_label: "y".to_owned(),
@@ -117,7 +108,7 @@ fn fig1_escapes_labels() {
 
 #[test]
 fn fig1_degenerate_inputs_do_not_panic() {
-    let dir = unique_dir("degenerate");
+    let dir = unique_dir("figures-degenerate");
     let panels = vec![
         Panel { title: "empty".to_owned(), y_label: "y".to_owned(), bars: vec![] },
         Panel {
@@ -160,7 +151,7 @@ fn circle(center: [f64; 2], radius: f64, phase: f64) -> Vec<[f64; 2]> {
 
 #[test]
 fn paths_figure_writes_svg_and_png() {
-    let dir = unique_dir("paths");
+    let dir = unique_dir("figures-paths");
     let sets = vec![
         PathSet {
             method: "random".to_owned(),
@@ -186,7 +177,7 @@ fn paths_figure_writes_svg_and_png() {
 
 #[test]
 fn paths_figure_degenerate_inputs_do_not_panic() {
-    let dir = unique_dir("paths-degenerate");
+    let dir = unique_dir("figures-paths-degenerate");
     let sets = vec![
         PathSet { method: "random".to_owned(), paths: vec![] },
         PathSet {
@@ -209,7 +200,7 @@ fn paths_figure_degenerate_inputs_do_not_panic() {
 
 #[test]
 fn plan_figure_has_legend_and_dashes() {
-    let dir = unique_dir("plan");
+    let dir = unique_dir("figures-plan");
     let path = dir.join("plan.svg");
     let guess: Vec<[f64; 2]> = (0..=20).map(|k| [14.0 - 0.5 * k as f64, 1.0 + 0.2 * k as f64]).collect();
     let figure =

@@ -232,24 +232,11 @@ pub(crate) fn sync_folder(folder: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn unique_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("flatsense-atomic-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
-    fn names(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> =
-            fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-        names.sort();
-        names
-    }
+    use crate::testing::{names, unique_dir};
 
     #[test]
     fn write_file_replaces_and_leaves_no_temporary() {
-        let dir = unique_dir("replace");
+        let dir = unique_dir("atomic-replace");
         let path = dir.join("report.html");
         write_file("--out", &path, b"first").unwrap();
         write_file("--out", &path, b"second").unwrap();
@@ -260,7 +247,7 @@ mod tests {
 
     #[test]
     fn missing_folders_and_non_files_are_refused_by_flag_and_path() {
-        let dir = unique_dir("refuse");
+        let dir = unique_dir("atomic-refuse");
         let error = format!("{:#}", write_file("--svg", &dir.join("no-such-folder").join("x.svg"), b"x").unwrap_err());
         assert!(error.starts_with("--svg ") && error.contains("x.svg") && error.contains("no-such-folder"), "{error}");
         let error = format!("{:#}", write_file("--out", &dir, b"x").unwrap_err());
@@ -276,7 +263,7 @@ mod tests {
 
     #[test]
     fn a_dropped_stage_removes_its_temporary_and_keeps_the_target() {
-        let dir = unique_dir("drop");
+        let dir = unique_dir("atomic-drop");
         let path = dir.join("plan.json");
         fs::write(&path, b"old").unwrap();
         let staged = stage("--out", &path, b"new").unwrap();
@@ -290,7 +277,7 @@ mod tests {
 
     #[test]
     fn the_same_file_under_two_flags_is_refused() {
-        let dir = unique_dir("same");
+        let dir = unique_dir("atomic-same");
         let path = dir.join("p.json");
         let dotted = dir.join(".").join("p.json");
         let error = check_targets(&[("--out", &path), ("--svg", &dotted)]).unwrap_err().to_string();

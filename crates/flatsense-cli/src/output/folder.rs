@@ -204,24 +204,11 @@ fn check_writable(flag: &str, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn unique_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("flatsense-folder-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
-    fn names(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> =
-            fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-        names.sort();
-        names
-    }
+    use crate::testing::{names, unique_dir};
 
     #[test]
     fn a_new_run_replaces_the_old_folder_whole() {
-        let dir = unique_dir("replace");
+        let dir = unique_dir("folder-replace");
         let out = dir.join("run");
         fs::create_dir(&out).unwrap();
         fs::write(out.join("stale.txt"), b"seed 4").unwrap();
@@ -234,7 +221,7 @@ mod tests {
 
     #[test]
     fn a_failed_fill_leaves_the_target_as_it_was() {
-        let dir = unique_dir("fail");
+        let dir = unique_dir("folder-fail");
         let out = dir.join("run");
         fs::create_dir(&out).unwrap();
         fs::write(out.join("results.json"), b"old").unwrap();
@@ -254,7 +241,7 @@ mod tests {
 
     #[test]
     fn a_second_claim_fails_while_the_first_holds_the_lock() {
-        let dir = unique_dir("lock");
+        let dir = unique_dir("folder-lock");
         let out = dir.join("run");
         let first = OutputFolder::claim("--out", &out, false).unwrap();
         let error = OutputFolder::claim("--out", &out, false).unwrap_err().to_string();
@@ -266,7 +253,7 @@ mod tests {
 
     #[test]
     fn files_links_and_missing_parents_are_refused_and_leftovers_removed() {
-        let dir = unique_dir("refuse");
+        let dir = unique_dir("folder-refuse");
         fs::write(dir.join("file"), b"x").unwrap();
         let error = OutputFolder::claim("--out", &dir.join("file"), false).unwrap_err().to_string();
         assert!(error.contains("--out") && error.contains("is a file"), "{error}");

@@ -62,7 +62,7 @@ pub fn assert_exit(o: &Output, code: i32, what: &str, needles: &[&str]) -> Strin
     let err = stderr(o);
     assert_eq!(o.status.code(), Some(code), "{what} should exit with {code}:\n{err}");
     assert!(!err.contains("panicked"), "{what} panicked:\n{err}");
-    assert!(err.contains("error: "), "{what}: {err}");
+    assert!(err.starts_with("error: "), "{what}: {err}");
     for needle in needles {
         assert!(err.contains(needle), "{what}: {needle:?} is not in\n{err}");
     }
