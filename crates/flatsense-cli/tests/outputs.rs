@@ -40,6 +40,16 @@ fn non_regular_targets_are_refused_and_left_as_they_are() {
     failure(&[&experiment[..], &[link_s]].concat(), &["--out", link_s, "a symbolic link, not a folder"]);
     failure(&[&experiment[..], &[fifo_s]].concat(), &["--out", fifo_s, "a FIFO, not a folder"]);
 
+    // A character device of its own (the null device's numbers), where this user may make one
+    // (root): refused by its type, not through a link.
+    let device = dir.join("device");
+    let made = std::process::Command::new("mknod").arg(&device).args(["c", "1", "3"]).stderr(Stdio::null()).status();
+    if made.is_ok_and(|s| s.success()) {
+        failure(&plan_args(Some(path_str(&device)), None), &["--out", path_str(&device), "is a character device"]);
+        assert!(std::fs::symlink_metadata(&device).expect("the device").file_type().is_char_device());
+        std::fs::remove_file(&device).expect("remove the device");
+    }
+
     assert!(std::fs::symlink_metadata(&null_link).expect("the link").file_type().is_symlink());
     assert!(std::fs::metadata("/dev/null").expect("/dev/null").file_type().is_char_device());
     assert!(std::fs::symlink_metadata(&fifo).expect("the FIFO").file_type().is_fifo());
