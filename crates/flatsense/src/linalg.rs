@@ -75,11 +75,6 @@ pub fn lift<T: Real, const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> 
     m.map(T::cst)
 }
 
-/// The real parts of a matrix.
-pub fn values<T: Real, const R: usize, const C: usize>(m: &SMatrix<T, R, C>) -> SMatrix<f64, R, C> {
-    m.map(|x| x.value())
-}
-
 /// `exp(A_b s)` of the Brunovsky chain with `r` blocks of size `k` (letter eq. 8-9): block `(i, j)`
 /// is `I s^(j-i) / (j-i)!` for `j >= i`, zero below (`A_b` is nilpotent).
 pub fn brunovsky_exp<const NE: usize>(k: usize, s: f64) -> SMatrix<f64, NE, NE> {

@@ -24,13 +24,8 @@ pub trait Real: DualNum<Primitive = f64> + Copy + nalgebra::Scalar + Send + Sync
 impl<T: DualNum<Primitive = f64> + Copy + nalgebra::Scalar + Send + Sync> Real for T {}
 
 /// A dual number carrying `W` directional derivatives, the scalar of gradient passes
-/// ([`Tangent`]: always-present derivative storage, cheaper than num-dual's `DualVec` here).
+/// (`Tangent`: always-present derivative storage, cheaper than num-dual's `DualVec` here).
 pub type Grad<const W: usize> = Tangent<f64, Const<W>>;
-
-/// Seeds a dual number `value + sum_j seed_j eps_j`.
-pub fn seeded<const W: usize>(value: f64, seed: &SVector<f64, W>) -> Grad<W> {
-    Tangent::from_parts(value, *seed)
-}
 
 /// The derivative part of a gradient dual.
 pub fn derivative_of<const W: usize>(x: &Grad<W>) -> SVector<f64, W> {
@@ -47,7 +42,7 @@ pub fn unit<const W: usize>(value: f64, index: usize) -> Grad<W> {
 }
 
 /// The Jacobian `df/dx` (`M x N`) of `f` at `x` by forward-mode automatic differentiation: one
-/// pass of `N`-wide dual numbers ([`Tangent`]) over any [`Real`] `T` (so nesting it in a gradient
+/// pass of `N`-wide dual numbers (`Tangent`) over any [`Real`] `T` (so nesting it in a gradient
 /// pass gives second derivatives).
 ///
 /// One pass shares the values (and every `sin`, `cos`, `atan2` of them) among the columns: with

@@ -258,7 +258,11 @@ impl BSpline {
 
 /// `sum_j weights[j] P_(first + j)`, skipping zero weights; products with plain numbers (a dual
 /// constant would run the product rule's zero term).
-pub fn combine<T: Real, const K: usize>(points: &[SVector<T, K>], first: usize, weights: &[f64]) -> SVector<T, K> {
+pub(crate) fn combine<T: Real, const K: usize>(
+    points: &[SVector<T, K>],
+    first: usize,
+    weights: &[f64],
+) -> SVector<T, K> {
     let mut acc = SVector::<T, K>::zeros();
     for (point, &w) in points[first..first + weights.len()].iter().zip(weights) {
         if w != 0.0 {
@@ -274,7 +278,7 @@ pub fn combine<T: Real, const K: usize>(points: &[SVector<T, K>], first: usize, 
 /// `c_m = gamma^(m)(a_k) / m!`, so that evaluation is a Taylor shift (no basis recursion). The end
 /// pieces extend beyond `[0, 1]`.
 #[derive(Debug, Clone)]
-pub struct Piecewise<T, const K: usize> {
+pub(crate) struct Piecewise<T, const K: usize> {
     degree: usize,
     breaks: Vec<f64>,
     coeffs: Vec<SVector<T, K>>,
@@ -373,7 +377,7 @@ impl<T: Real, const K: usize> Default for Piecewise<T, K> {
 
 impl BSpline {
     /// Converts the curve with control points `points` to piecewise-polynomial form.
-    pub fn piecewise<T: Real, const K: usize>(&self, points: &[SVector<T, K>], out: &mut Piecewise<T, K>) {
+    pub(crate) fn piecewise<T: Real, const K: usize>(&self, points: &[SVector<T, K>], out: &mut Piecewise<T, K>) {
         debug_assert_eq!(points.len(), self.count);
         let p1 = self.degree + 1;
         out.degree = self.degree;

@@ -77,17 +77,3 @@ fn reverse_gradients_equal_forward_mode() {
         with_problem!(&problem, |p| compare(name, p, &scenario));
     }
 }
-
-#[test]
-fn the_shipped_models_take_the_reverse_paths() {
-    // both built-in models have a position linear in eta and a dynamics Jacobian whose varying
-    // entries are known; the curvature pattern names them
-    for name in ["unicycle", "quadrotor"] {
-        let scenario = Scenario::load(name).unwrap();
-        let problem = AnyProblem::from_scenario(&scenario).unwrap();
-        with_problem!(&problem, |p| {
-            assert!(p.position_linear, "{name}");
-            assert!(!p.curvature.is_empty(), "{name}");
-        });
-    }
-}

@@ -13,9 +13,10 @@ mod common;
 use common::{QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem, relative_difference, rk4_step, rng, rows, sci};
 use common::{eigenvalues, unicycle_problem, uniform};
 use flatsense::Real;
-use flatsense::gramian::brunovsky::{as_fl_gramian, brunovsky_quadrature, eta_exact_gramian, extended_gramian};
+use flatsense::gramian::reference::{brunovsky_quadrature, eta_exact_gramian, extended_gramian};
 use flatsense::gramian::sensitivity::as_gramian;
 use flatsense::gramian::{Information, Method, dense_pattern, integrate_information};
+use flatsense::gramian::{as_fl_gramian, dynamics_pattern};
 use flatsense::horizon::Horizon;
 use flatsense::model::FlatSystem;
 use flatsense::objective::{spectrum, spectrum_with_gradient};
@@ -177,7 +178,7 @@ where
     STEPS.map(|dt| {
         let info = information_for(problem, dt);
         let traj = sample(problem, &problem.spline, dt, path);
-        let g = as_gramian(&problem.model, &info, &problem.pattern, &traj).expect("regular");
+        let g = as_gramian(&problem.model, &info, &dynamics_pattern(&problem.model), &traj).expect("regular");
         let r_inv = info.sensor.covariance().clone().try_inverse().expect("R is regular");
         let mut y = info.prior;
         for k in 0..traj.horizon.steps {
@@ -227,7 +228,7 @@ fn extended_gramian_leading_block_is_the_as_gramian() {
         for dt in [0.1, 0.025] {
             let info = information_for(problem, dt);
             let traj = sample(problem, &problem.spline, dt, path);
-            let g = as_gramian(&problem.model, &info, &problem.pattern, &traj).expect("regular");
+            let g = as_gramian(&problem.model, &info, &dynamics_pattern(&problem.model), &traj).expect("regular");
             let ge = extended_gramian(&problem.model, &info, &traj).expect("regular");
             let r = relative_difference(&ge.fixed_view::<N, N>(0, 0).into_owned(), &g);
             assert!(r < 1e-9, "{} at dT = {dt}: leading block differs by {r:.3e}", problem.model.name());

@@ -5,7 +5,7 @@
 //! - [`ekf`]: the `ekf` on the original model;
 //! - [`flat_ekf`]: the letter's `flat_ekf` on the Brunovsky state, the covariance of `q` by
 //!   letter eq. (11);
-//! - [`kalman`]: the range innovation and the Joseph update the filters share.
+//! - `kalman`: the range innovation and the Joseph update the filters share.
 //!
 //! This module holds what every filter shares: the [`Estimator`] trait, the filter names, the
 //! error type and the wrapped state error.
@@ -31,7 +31,7 @@ use thiserror::Error;
 pub enum EstimatorKind {
     /// `ekf`: EKF on the original nonlinear model ([`Ekf`]).
     Ekf,
-    /// `flat_ekf`: EKF on the Brunovsky state `eta` ([`super::FlatEkf`]).
+    /// `flat_ekf`: EKF on the Brunovsky state `eta` ([`FlatEkf`]).
     FlatEkf,
 }
 

@@ -1,6 +1,5 @@
 //! Methods `as-fl`, `as-fl-brunovsky`, `as-fl-corrected` (letter Prop. 3, eq. 21, and DESIGN.md
-//! section 5) and the exact Gramians of the extended state that validate the coordinate change
-//! (DESIGN.md section 8).
+//! section 5).
 //!
 //! With `delta = t0 - t_f` and `s = tau - t_f`:
 //! `G^eta(t0, t_f) = integral exp(A_b^T s) H_eta^T W H_eta exp(A_b s) ds` (eq. 9) by Simpson's
@@ -8,16 +7,15 @@
 //! `G^qe(-inf, t_f) = J_eta(t_f)^-T (Phi^T G^eta(-inf, t0) Phi + G^eta(t0, t_f)) J_eta(t_f)^-1`,
 //! whose leading `n x n` block is returned.
 
-use super::{GramianError, Information, Method, dense_pattern, integrate_information};
+use super::{GramianError, Information, Method};
 use crate::Real;
 use crate::error::Error;
 use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
 use crate::real::{Grad, derivative_of, jacobian, unit};
-use crate::tangent::Tangent;
 use crate::trajectory::{FlatPath, Trajectory};
-use nalgebra::{Const, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual, Dual64};
 
 /// `d (x, y) / d eta`: how the Brunovsky state moves the sensed position.
@@ -33,7 +31,7 @@ where
 }
 
 /// `H_eta^T W H_eta` at half-step sample `j`.
-fn eta_measurement_information<M, T, const N: usize, const K: usize, const NE: usize>(
+pub(super) fn eta_measurement_information<M, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
     info: &Information<N, NE>,
     traj: &Trajectory<T, N, K, NE>,
@@ -219,7 +217,7 @@ fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
 /// the quadrature, a sum of `2N + 1` per-sample terms, is contracted at each sample with
 /// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of `W`
 /// over the position.
-pub fn as_fl_gramian_gradient<M, P, const N: usize, const K: usize, const NE: usize, const W: usize>(
+pub(crate) fn as_fl_gramian_gradient<M, P, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
     info: &Information<N, NE>,
     traj: &P,
@@ -376,7 +374,9 @@ fn kronecker_weights<const NE: usize>(s: &SMatrix<f64, NE, NE>, c: &[f64; NE]) -
 
 /// Whether `model`'s position is linear in `eta` (zero second derivatives at two generic points,
 /// as for [`super::sensitivity::dynamics_pattern`]), as [`as_fl_gramian_gradient`] requires.
-pub fn position_is_linear<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(model: &M) -> bool {
+pub(crate) fn position_is_linear<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+) -> bool {
     [0.0, 0.3719].iter().all(|&shift| {
         let eta = SVector::<f64, NE>::from_fn(|i, _| 0.6113 + shift + 0.2791 * i as f64);
         (0..NE).all(|i| {
@@ -388,94 +388,4 @@ pub fn position_is_linear<M: FlatSystem<N, K, NE>, const N: usize, const K: usiz
             })
         })
     })
-}
-
-/// Exact Gramian of the extended state `q_e` by the information ODE of the extended system
-/// (`u_e` known, prior `blkdiag(P0, extra)^-1`). Its leading `n x n` block equals the `as` Gramian
-/// (the extra states do not feed back into `q`'s measurements). Validation only: `f64`.
-pub fn extended_gramian<M, const N: usize, const K: usize, const NE: usize>(
-    model: &M,
-    info: &Information<N, NE>,
-    traj: &Trajectory<f64, N, K, NE>,
-) -> Result<SMatrix<f64, NE, NE>, GramianError>
-where
-    M: FlatSystem<N, K, NE>,
-{
-    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
-    let mut failure = None;
-    let g = integrate_information(
-        info.extended_prior,
-        traj.horizon.steps,
-        traj.horizon.step,
-        &dense_pattern(NE),
-        &jumps,
-        |j, left| {
-            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
-            let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
-            let mut w = SMatrix::<f64, NE, NE>::zeros();
-            let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
-            match super::sensitivity::state_measurement_information(info, &q, j, traj.horizon.time(j)) {
-                Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                }
-            }
-            (a, w)
-        },
-    );
-    failure.map_or(Ok(g), Err)
-}
-
-/// Exact Gramian of `q_e` integrated in Brunovsky coordinates: transition of
-/// `d eta' = (A_b + B_b dv/d eta |u_e) d eta`, `H_eta = H J_eta`, prior mapped by `J_eta(t0)`, then
-/// mapped back with `J_eta(t_f)^-1`. Equals [`extended_gramian`] up to the integrator's error,
-/// independently of eq. (21)'s approximation. Validation only: `f64`.
-pub fn eta_exact_gramian<M, const N: usize, const K: usize, const NE: usize>(
-    model: &M,
-    info: &Information<N, NE>,
-    traj: &Trajectory<f64, N, K, NE>,
-) -> Result<SMatrix<f64, NE, NE>, GramianError>
-where
-    M: FlatSystem<N, K, NE>,
-{
-    let j0 = model.eta_jacobian(&traj.eta(0));
-    let prior = congruence(&j0, &info.extended_prior);
-    let mut failure = None;
-    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
-    let g =
-        integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), &jumps, |j, left| {
-            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
-            let dv = jacobian(
-                |e| {
-                    let qe = model.eta_to_extended(e);
-                    let (em, gamma) = model.decoupling(&qe);
-                    em * ue + gamma
-                },
-                &traj.eta(j),
-            );
-            let mut a = SMatrix::<f64, NE, NE>::zeros();
-            for i in 0..NE - K {
-                a[(i, i + K)] = 1.0;
-            }
-            for r in 0..K {
-                for c in 0..NE {
-                    a[(NE - K + r, c)] = dv[(r, c)];
-                }
-            }
-            let w = match eta_measurement_information(model, info, traj, j) {
-                Ok((jp, w)) => congruence(&jp, &w),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    SMatrix::zeros()
-                }
-            };
-            (a, w)
-        });
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    let d = model.eta_jacobian_inverse(&traj.extended_state[traj.last()]);
-    Ok(congruence(&d, &g))
 }

@@ -125,7 +125,7 @@ fn accumulate_dynamics_bar<const D: usize>(
 }
 
 /// The sensitivities of a scalar `J(G(t_f))` to the coefficients of the information ODE, from
-/// [`information_adjoint`].
+/// `information_adjoint`.
 #[derive(Debug, Clone, Default)]
 pub struct CoefficientSensitivities<const D: usize> {
     /// `(dJ/dA, dJ/dQ)` at every half-step sample (right limits on the jumps)
@@ -137,7 +137,7 @@ pub struct CoefficientSensitivities<const D: usize> {
     /// the coefficients of every step's three stages
     stages: Vec<Stages<f64, D>>,
     /// `H_p^T W H_p` at every sample with its gradient over the position (the reverse sweep of
-    /// the Brunovsky methods, [`super::brunovsky::as_fl_gramian_gradient`])
+    /// the Brunovsky methods, `as_fl_gramian_gradient`)
     pub measurement: Vec<SMatrix<crate::real::Grad<2>, 2, 2>>,
 }
 

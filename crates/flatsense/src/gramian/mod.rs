@@ -1,16 +1,20 @@
 //! Constructibility Gramians `G_c(-inf, t_f)` of the original state (letter eq. 3, 6, 21).
 //!
 //! - [`sensitivity`]: method `as`, the information ODE of the original system integrated by RK4
-//!   (exact up to the integrator; [11]'s method);
+//!   (exact up to the integrator; \[11\]'s method);
 //! - [`brunovsky`]: methods `as-fl` (letter eq. 21 literally), `as-fl-brunovsky` and
-//!   `as-fl-corrected` (DESIGN.md section 5), plus the exact Gramians of the extended state used to
-//!   validate the coordinate change.
+//!   `as-fl-corrected` (DESIGN.md section 5);
+//! - [`mod@reference`]: the exact Gramians of the extended state that validate the coordinate change.
 
 pub mod brunovsky;
 mod integrate;
+pub mod reference;
 pub mod sensitivity;
 
-pub use integrate::{CoefficientSensitivities, dense_pattern, information_adjoint, integrate_information};
+pub use brunovsky::as_fl_gramian;
+pub(crate) use integrate::information_adjoint;
+pub use integrate::{CoefficientSensitivities, dense_pattern, integrate_information};
+pub use sensitivity::{as_gramian, dynamics_pattern};
 
 use crate::sensor::RangeSensor;
 use nalgebra::{DMatrix, SMatrix};

@@ -1,4 +1,4 @@
-//! Method `as` ([11]): `G(t0) = P0^-1`, `G' = -A^T G - G A + H^T W H` along the planned trajectory
+//! Method `as` (\[11\]): `G(t0) = P0^-1`, `G' = -A^T G - G A + H^T W H` along the planned trajectory
 //! by RK4 with step `dT` (stages at the half-step samples); `G(t_f) = G_c(-inf, t_f)`.
 
 use super::{CoefficientSensitivities, GramianError, Information, Method, information_adjoint, integrate_information};
@@ -34,7 +34,7 @@ pub fn dynamics_pattern<M: FlatSystem<N, K, NE>, const N: usize, const K: usize,
 /// `z = (q, u)` (`m < N`: `q_m`; `m >= N`: `u_(m - N)`), i.e. `d^2 f / dq_i dz_m` is non-zero at
 /// either of two generic points (as for [`dynamics_pattern`]). The adjoint gradient of method `as`
 /// needs exactly these second derivatives (unicycle: `(theta, theta)`, `(theta, v)`).
-pub fn dynamics_curvature_pattern<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+pub(crate) fn dynamics_curvature_pattern<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     model: &M,
     pattern: &[(usize, usize)],
 ) -> Vec<(usize, usize)> {
@@ -133,7 +133,7 @@ where
 /// sample, and those are contracted with the local derivatives of `A(q, u)` and `Q(q)` (small
 /// `f64` duals over `q` and `u`) and the `W` tangents `dq_j`, `du_j` that `traj` carries. The
 /// forward-mode alternative pushes `W`-wide duals through every RK4 stage.
-pub fn as_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
+pub(crate) fn as_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
     info: &Information<N, NE>,
     pattern: &[(usize, usize)],

@@ -160,7 +160,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
     /// Whether [`Self::evaluate`] gives the values of [`Self::evaluate_with_selected_rows`] bit for
     /// bit, so that a solver may ask for values alone at some points (its line searches' trial
     /// points) and for the derivatives later: true when the selected-rows passes are partial
-    /// ([`Problem::partial_passes`]), whose values are those of `evaluate`.
+    /// (the problem's partial passes), whose values are those of `evaluate`.
     pub fn values_match_selected_rows(&self) -> bool {
         self.problem.partial_passes(self.method)
     }
@@ -274,7 +274,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
 
 impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'_, M, N, K, NE> {
     /// A pass of [`Self::evaluate_with_selected_rows`] for an objective that reads only the
-    /// positions and the end points ([`Problem::partial_passes`]): the values of
+    /// positions and the end points (the problem's partial passes): the values of
     /// [`Self::evaluate`] (states and constraints at every sample, the objective by the `f64`
     /// Gramian; on the first pass, the rows are selected from them), then the dual jets and
     /// positions at every sample and the dual states only at the end points and at the samples

@@ -71,7 +71,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
 
     /// [`Self::constraint_at`] from a partial trajectory (the same numbers): `None` when the
     /// constraint needs the states at a sample it does not hold ([`Self::needs_states`]).
-    pub fn partial_constraint_at<T: Real>(
+    pub(crate) fn partial_constraint_at<T: Real>(
         &self,
         traj: &PartialTrajectory<T, N, K, NE>,
         kind: ConstraintKind,
@@ -93,7 +93,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
 
     /// Whether a constraint of `kind` reads the states or inputs of its sample (not only the
     /// position or the curve length).
-    pub fn needs_states(kind: ConstraintKind) -> bool {
+    pub(crate) fn needs_states(kind: ConstraintKind) -> bool {
         !matches!(
             kind,
             ConstraintKind::StateLower(0 | 1) | ConstraintKind::StateUpper(0 | 1) | ConstraintKind::CurveLength

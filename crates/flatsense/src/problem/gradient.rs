@@ -16,7 +16,7 @@ use nalgebra::SVector;
 impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
     /// Whether [`Self::partial_objective_gradient`] serves `method`: the `as-fl*` Gramians of a
     /// model whose position is its flat output read only the positions and the end points.
-    pub fn reads_positions_only(&self, method: Method) -> bool {
+    pub(crate) fn reads_positions_only(&self, method: Method) -> bool {
         method != Method::As && self.position_linear && self.model.flat_output_is_position()
     }
 
@@ -25,14 +25,14 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     /// the uniform law, where the `f64` and dual passes give the same values bit for bit (the
     /// constant-speed law's dual arc length, a linear form in the control points, rounds
     /// differently from the `f64` one).
-    pub fn partial_passes(&self, method: Method) -> bool {
+    pub(crate) fn partial_passes(&self, method: Method) -> bool {
         self.reads_positions_only(method) && self.law == TimingLaw::Uniform
     }
 
     /// [`Self::objective_gradient`] from a partial trajectory holding the states at its first and
     /// last samples, for the methods of [`Self::reads_positions_only`] (the same numbers); `None`
     /// for the others.
-    pub fn partial_objective_gradient<const W: usize>(
+    pub(crate) fn partial_objective_gradient<const W: usize>(
         &self,
         method: Method,
         traj: &PartialTrajectory<Grad<W>, N, K, NE>,
@@ -44,8 +44,8 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
 
     /// `||G||_mu` of `method` along a trajectory sampled in dual numbers, with its gradient along
     /// the trajectory's `W` directions: by the adjoint of the information ODE for `as`
-    /// ([`as_gramian_gradient`]); for `as-fl*`, eq. (21) in reverse with its end-point matrices
-    /// in forward mode ([`as_fl_gramian_gradient`]) when the position is linear in `eta`, else
+    /// (`as_gramian_gradient`); for `as-fl*`, eq. (21) in reverse with its end-point matrices
+    /// in forward mode (`as_fl_gramian_gradient`) when the position is linear in `eta`, else
     /// forward mode throughout.
     pub fn objective_gradient<const W: usize>(
         &self,
@@ -61,6 +61,27 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
                 as_fl_gramian_gradient(&self.model, &self.info, traj, method, self.mu, &mut work.measurement)
             }
             _ => Ok(spectrum_with_gradient(&self.gramian(method, traj)?, self.mu)?),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::AnyProblem;
+    use crate::scenario::Scenario;
+    use crate::with_problem;
+
+    #[test]
+    fn the_shipped_models_take_the_reverse_paths() {
+        // both built-in models have a position linear in eta and a dynamics Jacobian whose varying
+        // entries are known; the curvature pattern names them
+        for name in ["unicycle", "quadrotor"] {
+            let scenario = Scenario::load(name).unwrap();
+            let problem = AnyProblem::from_scenario(&scenario).unwrap();
+            with_problem!(&problem, |p| {
+                assert!(p.position_linear, "{name}");
+                assert!(!p.curvature.is_empty(), "{name}");
+            });
         }
     }
 }

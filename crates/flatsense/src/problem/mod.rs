@@ -3,8 +3,8 @@
 //!
 //! - [`Problem`] and its constructor [`Problem::new`] from a model, a sensor and a [`ProblemSpec`];
 //! - [`constraints`]: the constraints `g <= 0` at the half-step samples, their labels and blocks;
-//! - [`gradient`]: the objective's gradient along a dual trajectory, and the partial passes;
-//! - [`evaluation`]: every method's Gramian and the constraints at a given path.
+//! - `gradient`: the objective's gradient along a dual trajectory, and the partial passes;
+//! - `evaluation`: every method's Gramian and the constraints at a given path.
 
 pub mod constraints;
 mod evaluation;
@@ -61,11 +61,11 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
     /// minimum singularity margin (`v_min` or `f_min`)
     pub singularity_margin: f64,
     /// possibly non-zero entries of `A = df/dq`
-    pub pattern: Vec<(usize, usize)>,
+    pub(crate) pattern: Vec<(usize, usize)>,
     /// `(column of A, variable of (q, u))` pairs with possibly non-zero second derivatives of `f`
-    pub curvature: Vec<(usize, usize)>,
+    pub(crate) curvature: Vec<(usize, usize)>,
     /// whether the position is linear in `eta` (then `as-fl*` gradients use the reverse quadrature)
-    pub position_linear: bool,
+    pub(crate) position_linear: bool,
     /// the scenario's `[solver]` settings
     pub solver: SolverConfig,
     /// the scenario's `[random]` settings

@@ -1,10 +1,10 @@
 //! Timing laws `s(t)` along the spline and the flat jets `xi^(j)(t)` they produce
 //! (DESIGN.md section 4), on the half-step grid of a [`Horizon`](crate::horizon::Horizon).
 //!
-//! - [`jets`]: the jets and the [`JetSampler`] that computes them;
-//! - [`uniform`]: `s = t / T`, the jets as fixed linear maps of the control points;
-//! - [`constant_speed`]: the letter's arc-length law, on the quadrature of [`arc_length`];
-//! - [`reuse`]: the derivative parts a gradient pass reuses and the jets a partial pass needs.
+//! - `jets`: the jets and the [`JetSampler`] that computes them;
+//! - `uniform`: `s = t / T`, the jets as fixed linear maps of the control points;
+//! - `constant_speed`: the letter's arc-length law, on the quadrature of `arc_length`;
+//! - `reuse`: the derivative parts a gradient pass reuses and the jets a partial pass needs.
 
 mod arc_length;
 mod constant_speed;

@@ -35,7 +35,7 @@ pub struct JetTangents<const W: usize, const K: usize> {
 impl<const W: usize, const K: usize> JetTangents<W, K> {
     /// Whether the next [`JetSampler::jets_reusing`] of `sampler` with control points `points`
     /// reuses the kept derivative parts.
-    pub fn reusable(&self, sampler: &JetSampler, points: &[SVector<Grad<W>, K>]) -> bool {
+    pub(crate) fn reusable(&self, sampler: &JetSampler, points: &[SVector<Grad<W>, K>]) -> bool {
         matches!(sampler.law, TimingLaw::Uniform)
             && self.shape == (sampler.horizon.samples(), sampler.order)
             && self.points.len() == points.len()
@@ -75,7 +75,7 @@ impl JetSampler {
     /// time. The curve length, which is not linear in the control points, is always computed in
     /// dual numbers. `values`, when given, are the `f64` jets of the control points' values (from
     /// a value pass of the same sampler), which spares evaluating them again.
-    pub fn jets_reusing<const W: usize, const K: usize>(
+    pub(crate) fn jets_reusing<const W: usize, const K: usize>(
         &mut self,
         points: &[SVector<Grad<W>, K>],
         kept: &mut JetTangents<W, K>,
@@ -131,7 +131,7 @@ impl JetSampler {
     /// jets of the control points' values. When the kept derivative parts serve, only those
     /// entries are assembled and the curve length is not computed; otherwise all jets are
     /// evaluated in dual numbers (their derivative parts kept) and the curve length is given.
-    pub fn jets_partial<const W: usize, const K: usize>(
+    pub(crate) fn jets_partial<const W: usize, const K: usize>(
         &mut self,
         points: &[SVector<Grad<W>, K>],
         kept: &mut JetTangents<W, K>,

@@ -3,12 +3,12 @@
 //!
 //! - [`Trajectory`]: the jets, states, inputs and margins at every half-step sample;
 //! - [`Sampler`]: builds them from control points (work memory allocated once);
-//! - [`PartialTrajectory`] and [`FlatPath`]: the few samples a partial gradient pass needs.
+//! - `PartialTrajectory` and `FlatPath`: the few samples a partial gradient pass needs.
 
 mod partial;
 mod sampler;
 
-pub use partial::{FlatPath, PartialTrajectory};
+pub(crate) use partial::{FlatPath, PartialTrajectory};
 pub use sampler::Sampler;
 
 use crate::Real;

@@ -1,0 +1,109 @@
+//! Reference Gramians that validate the others (DESIGN.md section 8), public so that users can
+//! check a model of their own the same way: the exact Gramian of the extended state `q_e`,
+//! integrated in `q_e` coordinates ([`extended_gramian`]) and in Brunovsky coordinates
+//! ([`eta_exact_gramian`]), the closed-form quadrature of letter eq. (9)
+//! ([`brunovsky_quadrature`]) and the information-ODE integrator itself
+//! ([`integrate_information`]). None of them is on the planner's hot path.
+
+pub use super::brunovsky::brunovsky_quadrature;
+pub use super::integrate::{dense_pattern, integrate_information};
+
+use super::brunovsky::eta_measurement_information;
+use super::sensitivity::state_measurement_information;
+use super::{GramianError, Information};
+use crate::linalg::congruence;
+use crate::model::FlatSystem;
+use crate::real::jacobian;
+use crate::tangent::Tangent;
+use crate::trajectory::Trajectory;
+use nalgebra::{Const, SMatrix};
+
+/// Exact Gramian of the extended state `q_e` by the information ODE of the extended system
+/// (`u_e` known, prior `blkdiag(P0, extra)^-1`). Its leading `n x n` block equals the `as` Gramian
+/// (the extra states do not feed back into `q`'s measurements). Validation only: `f64`.
+pub fn extended_gramian<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> Result<SMatrix<f64, NE, NE>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
+    let mut failure = None;
+    let g = integrate_information(
+        info.extended_prior,
+        traj.horizon.steps,
+        traj.horizon.step,
+        &dense_pattern(NE),
+        &jumps,
+        |j, left| {
+            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
+            let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
+            let mut w = SMatrix::<f64, NE, NE>::zeros();
+            let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
+            match state_measurement_information(info, &q, j, traj.horizon.time(j)) {
+                Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
+                Err(e) => {
+                    failure.get_or_insert(e);
+                }
+            }
+            (a, w)
+        },
+    );
+    failure.map_or(Ok(g), Err)
+}
+
+/// Exact Gramian of `q_e` integrated in Brunovsky coordinates: transition of
+/// `d eta' = (A_b + B_b dv/d eta |u_e) d eta`, `H_eta = H J_eta`, prior mapped by `J_eta(t0)`, then
+/// mapped back with `J_eta(t_f)^-1`. Equals [`extended_gramian`] up to the integrator's error,
+/// independently of eq. (21)'s approximation. Validation only: `f64`.
+pub fn eta_exact_gramian<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    info: &Information<N, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> Result<SMatrix<f64, NE, NE>, GramianError>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let j0 = model.eta_jacobian(&traj.eta(0));
+    let prior = congruence(&j0, &info.extended_prior);
+    let mut failure = None;
+    let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
+    let g =
+        integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), &jumps, |j, left| {
+            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
+            let dv = jacobian(
+                |e| {
+                    let qe = model.eta_to_extended(e);
+                    let (em, gamma) = model.decoupling(&qe);
+                    em * ue + gamma
+                },
+                &traj.eta(j),
+            );
+            let mut a = SMatrix::<f64, NE, NE>::zeros();
+            for i in 0..NE - K {
+                a[(i, i + K)] = 1.0;
+            }
+            for r in 0..K {
+                for c in 0..NE {
+                    a[(NE - K + r, c)] = dv[(r, c)];
+                }
+            }
+            let w = match eta_measurement_information(model, info, traj, j) {
+                Ok((jp, w)) => congruence(&jp, &w),
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    SMatrix::zeros()
+                }
+            };
+            (a, w)
+        });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let d = model.eta_jacobian_inverse(&traj.extended_state[traj.last()]);
+    Ok(congruence(&d, &g))
+}
