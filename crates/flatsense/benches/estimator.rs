@@ -1,5 +1,5 @@
 //! One estimator run (`ekf`, `flat_ekf`: every prediction and update over the horizon) per case on
-//! the executed first seeded random feasible start, with fixed noise draws (issue 4: the filters
+//! the executed first seeded random feasible start, with fixed noise draws (the filters
 //! are 20 runs x 2 estimators x 3 methods of every Monte-Carlo path).
 //!
 //! `cargo bench -p flatsense --bench estimator [-- FILTER]`

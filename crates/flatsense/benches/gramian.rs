@@ -1,5 +1,5 @@
 //! One Gramian evaluation (`Problem::gramian` + `spectrum`) per method and case on a fixed seeded
-//! random feasible start, and the `f64` sampling of the trajectory it runs on (issue 2, "Benches").
+//! random feasible start, and the `f64` sampling of the trajectory it runs on.
 //!
 //! `cargo bench -p flatsense --bench gramian [-- FILTER]`
 

@@ -1,6 +1,6 @@
 //! One objective value (`Evaluator::evaluate`) and one objective + exact gradient with respect to
 //! the decision vector, with the full constraint Jacobian (`Evaluator::evaluate_with_gradient`),
-//! per method and case on a fixed seeded random feasible start (issue 2, "Benches"; targets on one
+//! per method and case on a fixed seeded random feasible start (targets on one
 //! core: Case A <= 200 us, Case B <= 600 us for value + gradient).
 //!
 //! `cargo bench -p flatsense --bench objective [-- FILTER]`

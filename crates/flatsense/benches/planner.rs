@@ -1,4 +1,4 @@
-//! Planner bench (issue 3, "Benches"): for each case and method, plans from the 20 seeded random
+//! Planner bench: for each case and method, plans from the 20 seeded random
 //! feasible starts `InitialGuess::Random { seed: 1, index: 0..20 }` once each and prints a table
 //! of the median and max solve time, the median and total numbers of objective evaluations, the median
 //! objective and `lambda_min_as`, the share of starts whose plan has a larger `lambda_min_as` than

@@ -47,8 +47,7 @@ pub fn unit<const W: usize>(value: f64, index: usize) -> Grad<W> {
 ///
 /// One pass shares the values (and every `sin`, `cos`, `atan2` of them) among the columns: with
 /// num-dual's vector duals, whose optional derivative storage is checked and copied at every
-/// operation, one pass per column of scalar duals was the faster choice (sessions 2-4); with
-/// `Tangent` it is not. Each entry is computed by the same formulas as a scalar-dual column pass.
+/// operation, one pass per column of scalar duals was the faster choice; with `Tangent` it is not. Each entry is computed by the same formulas as a scalar-dual column pass.
 pub fn jacobian<T: Real, const M: usize, const N: usize>(
     f: impl Fn(&SVector<Tangent<T, Const<N>>, N>) -> SVector<Tangent<T, Const<N>>, M>,
     x: &SVector<T, N>,

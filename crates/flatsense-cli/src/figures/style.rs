@@ -83,7 +83,7 @@ mod tests {
         assert_eq!(method_color("as-fl-brunovsky"), RGBColor(44, 160, 44));
         assert_eq!(method_color("as-fl-corrected"), RGBColor(148, 103, 189));
         assert_eq!(method_color("other"), method_color("other"));
-        let named = ["random", "as", "as-fl", "as-fl-brunovsky", "as-fl-corrected"].map(method_color);
+        let named = flatsense::experiment::PathMethod::NAMES.map(method_color);
         assert!(!named.contains(&method_color("other")));
     }
 

@@ -121,13 +121,15 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// The unicycle scenario and the feasible example path of `examples/evaluate_path.rs`.
+    /// The unicycle scenario and its feasible example path (`scenarios/unicycle-example-plan.json`).
     fn unicycle_example() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
         let scenario = Scenario::load("unicycle").expect("built-in scenario");
         let Ok(AnyProblem::Unicycle(problem)) = AnyProblem::from_scenario(&scenario) else {
             panic!("the unicycle scenario builds a unicycle problem")
         };
-        let path = [[14.0, 1.0], [12.5, 1.0], [10.0, 2.0], [7.0, 5.0], [5.0, 8.0], [3.0, 10.0]];
+        let plan: serde_json::Value =
+            serde_json::from_str(include_str!("../../../../scenarios/unicycle-example-plan.json")).unwrap();
+        let path: Vec<[f64; 2]> = serde_json::from_value(plan["control_points"].clone()).unwrap();
         let points: Vec<_> = path.iter().map(|p| SVector::from(*p)).collect();
         let mut traj = Trajectory::new();
         problem.sampler().sample(&problem.model, &points, &mut traj).expect("feasible path");

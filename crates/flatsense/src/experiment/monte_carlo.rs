@@ -31,15 +31,33 @@ pub enum PathMethod {
 }
 
 impl PathMethod {
+    /// Every method, in report order: the random baseline, then each Gramian method.
+    pub const ALL: [PathMethod; 5] = [
+        PathMethod::Random,
+        PathMethod::Plan(Method::As),
+        PathMethod::Plan(Method::AsFl),
+        PathMethod::Plan(Method::AsFlBrunovsky),
+        PathMethod::Plan(Method::AsFlCorrected),
+    ];
+
+    /// The names of [`Self::ALL`], as the scenario's `experiment.methods` and `--methods` take them.
+    pub const NAMES: [&'static str; 5] = [
+        PathMethod::ALL[0].name(),
+        PathMethod::ALL[1].name(),
+        PathMethod::ALL[2].name(),
+        PathMethod::ALL[3].name(),
+        PathMethod::ALL[4].name(),
+    ];
+
     /// The name in JSON and tables (`random`, `as`, `as-fl`, ...).
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             PathMethod::Random => "random",
             PathMethod::Plan(m) => m.name(),
         }
     }
 
-    /// Parses a name of [`crate::scenario::METHOD_NAMES`].
+    /// Parses a name of [`Self::NAMES`].
     pub fn parse(name: &str) -> Option<Self> {
         if name == "random" { Some(PathMethod::Random) } else { name.parse().ok().map(PathMethod::Plan) }
     }

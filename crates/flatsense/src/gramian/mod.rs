@@ -40,7 +40,7 @@ impl Method {
     pub const ALL: [Method; 4] = [Method::As, Method::AsFl, Method::AsFlBrunovsky, Method::AsFlCorrected];
 
     /// The method's name on the command line and in JSON.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Method::As => "as",
             Method::AsFl => "as-fl",
@@ -58,7 +58,7 @@ impl fmt::Display for Method {
 
 /// An unknown method name.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("unknown method `{0}` (expected one of as, as-fl, as-fl-brunovsky, as-fl-corrected)")]
+#[error("unknown method `{0}` (expected one of {valid})", valid = Method::ALL.map(Method::name).join(", "))]
 pub struct UnknownMethod(pub String);
 
 impl FromStr for Method {

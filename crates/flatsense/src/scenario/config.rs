@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::experiment::PathMethod;
 use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use crate::problem::{RandomConfig, SolverConfig};
 use crate::timing::TimingLaw;
@@ -11,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// Names of the methods an experiment may compare (`experiment.methods`): the random baseline,
 /// AS (the letter's reference \[11\]), AS-FL (letter eq. 21) and its two variants
 /// (DESIGN.md sec. 5).
-pub const METHOD_NAMES: [&str; 5] = ["random", "as", "as-fl", "as-fl-brunovsky", "as-fl-corrected"];
+pub const METHOD_NAMES: [&str; 5] = PathMethod::NAMES;
 
 /// Prior variance of each extended state absent from `q` when the scenario gives none
 /// (DESIGN.md sec. 5 decision).

@@ -47,7 +47,7 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let mut methods = Vec::new();
     for name in &names {
         let m = PathMethod::parse(name.trim()).with_context(|| {
-            format!("--methods: unknown method `{name}` (expected random, as, as-fl, as-fl-brunovsky, as-fl-corrected)")
+            format!("--methods: unknown method `{name}` (expected {})", PathMethod::NAMES.join(", "))
         })?;
         if methods.contains(&m) {
             bail!("--methods: `{name}` is listed twice");

@@ -2,9 +2,7 @@
 //! differences at seeded random non-singular points (DESIGN.md section 3), and the extended
 //! dynamics and decoupling `xi^(r) = Gamma + E u_e` against the physical dynamics.
 
-mod common;
-
-use common::{
+use crate::common::{
     QUADROTOR_PATH, UNICYCLE_PATH, central_jacobian, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rng,
     unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };

@@ -1,11 +1,9 @@
-//! The `flatsense` binary end to end (issues 2 to 5): the JSON of `evaluate` and `plan`, plan files
+//! The `flatsense` binary end to end: the JSON of `evaluate` and `plan`, plan files
 //! read back as initial guesses, `scenario show|check`, a smoke `experiment` of both scenarios
 //! with every output file, results independent of `--threads`, the refusal to overwrite another
 //! run, and bad inputs that exit with code 2, without a panic and without leaving a file behind.
 
-mod common;
-
-use common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir};
+use crate::common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir};
 use flatsense::scenario::Scenario;
 use serde_json::Value;
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The planner of letter Problem 1 (issue 3): from seeded random feasible starts, every optimum
+//! The planner of letter Problem 1: from seeded random feasible starts, every optimum
 //! satisfies every constraint to 1e-6, starts exactly at `q0`, and is never worse than its start;
 //! AS plans beat their random start on the exact Gramian; scenarios that exclude the start or
 //! whose input bounds cannot be met give an error or the `infeasible` status, never a panic or a
@@ -8,9 +8,7 @@
 //! Run with `cargo test -p flatsense --release --test planner -- --nocapture` to see the counts.
 //! The objective gradient against finite differences is in `gramian_identities.rs`.
 
-mod common;
-
-use common::{QUADROTOR_PATH, UNICYCLE_PATH, quadrotor_problem, unicycle_problem};
+use crate::common::{QUADROTOR_PATH, UNICYCLE_PATH, quadrotor_problem, unicycle_problem};
 use flatsense::AnyProblem;
 use flatsense::Error;
 use flatsense::experiment::run_path;
@@ -24,7 +22,8 @@ use flatsense::plan::{
 use flatsense::problem::{ConstraintKind, FEASIBILITY_TOLERANCE, Problem};
 use flatsense::scenario::Scenario;
 
-/// The tolerance of issue 3 on the constraints at an optimum (constraint units).
+/// The tolerance on the constraints at an optimum (constraint units; the library's feasibility
+/// tolerance).
 const CONSTRAINT_TOLERANCE: f64 = 1e-6;
 
 /// The tolerance on `q(t0) - q0` (state units, angles wrapped).
@@ -330,7 +329,7 @@ fn every_constraint_row_handling_gives_feasible_improving_plans() {
     }
 }
 
-/// Issue 3's target: `lambda_min_as` of the AS plan above that of its random start on >= 95 % of
+/// The planner's target: `lambda_min_as` of the AS plan above that of its random start on >= 95 % of
 /// starts (here >= 18 of 20 seeded starts of the unicycle).
 #[test]
 fn unicycle_as_plans_beat_their_random_start_on_the_exact_gramian() {

@@ -8,10 +8,10 @@
 //! Run with `cargo test -p flatsense --release --test gramian_identities -- --nocapture` to see
 //! the printed errors and the table.
 
-mod common;
-
-use common::{QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem, relative_difference, rk4_step, rng, rows, sci};
-use common::{eigenvalues, unicycle_problem, uniform};
+use crate::common::{
+    QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem, relative_difference, rk4_step, rng, rows, sci,
+};
+use crate::common::{eigenvalues, unicycle_problem, uniform};
 use flatsense::Real;
 use flatsense::gramian::reference::{brunovsky_quadrature, eta_exact_gramian, extended_gramian};
 use flatsense::gramian::sensitivity::as_gramian;
@@ -82,7 +82,7 @@ fn eta_measurement<const N: usize, const K: usize, const NE: usize>(
 
 const STEPS: [f64; 4] = [0.1, 0.05, 0.025, 0.0125];
 
-/// Item 1: RK4 of `G' = -A_b^T G - G A_b + H_eta^T W H_eta` from zero equals the Simpson
+/// RK4 of `G' = -A_b^T G - G A_b + H_eta^T W H_eta` from zero equals the Simpson
 /// quadrature of eq. (9); from the prior `J_eta(t0)^T P_qe0^-1 J_eta(t0)` it equals the quadrature
 /// plus `exp(A_b delta)^T prior exp(A_b delta)` (nalgebra's matrix exponential). Also checks the
 /// assembly of the three AS-FL variants of eq. (21) from these parts.
@@ -152,7 +152,7 @@ where
 fn brunovsky_information_ode_equals_the_closed_form_quadrature() {
     let e_uni = check_brunovsky_integrator(&unicycle_problem(), &points(&UNICYCLE_PATH));
     let e_quad = check_brunovsky_integrator(&quadrotor_problem(), &points(&QUADROTOR_PATH));
-    println!("item 1: RK4 of the Brunovsky information ODE vs eq. (9) + propagated prior, ||.||_F relative");
+    println!("RK4 of the Brunovsky information ODE vs eq. (9) + propagated prior, ||.||_F relative");
     println!("  dT        = {STEPS:?}");
     println!("  unicycle  = {}", sci(&e_uni));
     println!("  quadrotor = {}", sci(&e_quad));
@@ -165,7 +165,7 @@ fn brunovsky_information_ode_equals_the_closed_form_quadrature() {
     }
 }
 
-/// Item 2: `Y_0 = P0^-1`, `Y_{k+1} = F_k^-T Y_k F_k^-1 + H_{k+1}^T R^-1 H_{k+1}` with `F_k` the
+/// `Y_0 = P0^-1`, `Y_{k+1} = F_k^-T Y_k F_k^-1 + H_{k+1}^T R^-1 H_{k+1}` with `F_k` the
 /// Jacobian (num-dual) of the RK4 step of the dynamics under the planned inputs, measurements at
 /// `t_1..t_N`; relative distance to the AS Gramian at each `dT`.
 fn information_filter_errors<M, const N: usize, const K: usize, const NE: usize>(
@@ -204,7 +204,7 @@ where
 fn as_gramian_is_the_limit_of_the_discrete_information_filter() {
     let e_uni = information_filter_errors(&unicycle_problem(), &points(&UNICYCLE_PATH));
     let e_quad = information_filter_errors(&quadrotor_problem(), &points(&QUADROTOR_PATH));
-    println!("item 2: discrete information filter (no process noise) vs AS Gramian, ||.||_F relative");
+    println!("discrete information filter (no process noise) vs AS Gramian, ||.||_F relative");
     println!("  dT        = {STEPS:?}");
     println!("  unicycle  = {}", sci(&e_uni));
     println!("  quadrotor = {}", sci(&e_quad));
@@ -241,7 +241,7 @@ fn extended_gramian_leading_block_is_the_as_gramian() {
     check(&quadrotor_problem(), &points(&QUADROTOR_PATH));
 }
 
-/// Item 4: `eta_exact_gramian` against `extended_gramian` at dT = 0.1, 0.05, 0.025, 0.0125 on
+/// `eta_exact_gramian` against `extended_gramian` at dT = 0.1, 0.05, 0.025, 0.0125 on
 /// `spline`.
 fn eta_exact_errors<M, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE>,
@@ -277,7 +277,7 @@ fn eta_exact_gramian_equals_extended_gramian_up_to_the_integrator() {
         ("unicycle, shipped spline", eta_exact_errors(&unicycle, &unicycle.spline, &uni_path)),
         ("quadrotor, shipped spline", eta_exact_errors(&quadrotor, &quadrotor.spline, &quad_path)),
     ];
-    println!("item 4: eta_exact_gramian vs extended_gramian, ||.||_F relative, dT = {STEPS:?}");
+    println!("eta_exact_gramian vs extended_gramian, ||.||_F relative, dT = {STEPS:?}");
     for (name, e) in smooth.iter().chain(&shipped) {
         println!("  {name:<27} {}", sci(e));
     }
@@ -292,7 +292,7 @@ fn eta_exact_gramian_equals_extended_gramian_up_to_the_integrator() {
     }
 }
 
-/// Item 5 for every method along one path: `||G||_mu <= lambda_min`, the bound
+/// For every method along one path: `||G||_mu <= lambda_min`, the bound
 /// `||G||_mu >= n^(-1/mu) lambda_min`, growth towards `lambda_min` with `mu`, and the plain formula
 /// `(sum lambda_i^-mu)^(-1/mu)` at `mu = 10`.
 fn check_mu_norm<M, const N: usize, const K: usize, const NE: usize>(
@@ -368,9 +368,11 @@ fn median(values: &mut [f64]) -> f64 {
     if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
 }
 
-/// Item 6: the relative difference of `lambda_min` of each AS-FL variant to AS over 20 random
-/// feasible paths per robot, printed as a table; asserts only that every Gramian is finite,
-/// symmetric and positive definite.
+/// The relative difference of `lambda_min` of each AS-FL variant to AS over 20 seeded random
+/// feasible paths per robot (the figures docs/verification.md quotes): every Gramian finite,
+/// symmetric and positive definite; the medians, minima and maxima as measured (to 5e-3, the
+/// paths being seeded); on the unicycle every variant's median within 1 % of AS, on the
+/// quadrotor every variant overestimating the information in median by more than 25 %.
 #[test]
 fn as_fl_variants_against_as_on_random_paths() {
     let unicycle = unicycle_problem();
@@ -392,8 +394,17 @@ fn as_fl_variants_against_as_on_random_paths() {
         }
         p
     });
-    println!("item 6: (lambda_min(method) - lambda_min(as)) / lambda_min(as) over 20 random feasible paths");
-    println!("  {:<10} {:<16} {:>10} {:>10} {:>10} {:>10}", "case", "method", "median", "min", "max", "max |.|");
+    // (case, method, median, min, max) of (lambda_min(method) - lambda_min(as)) / lambda_min(as)
+    let measured = [
+        ("unicycle", Method::AsFl, 0.0029, -0.1904, 0.2258),
+        ("unicycle", Method::AsFlBrunovsky, -0.0010, -0.2324, 0.2259),
+        ("unicycle", Method::AsFlCorrected, -0.0016, -0.2533, 0.2243),
+        ("quadrotor", Method::AsFl, 0.3498, -0.0798, 0.6237),
+        ("quadrotor", Method::AsFlBrunovsky, 0.2956, -0.1900, 0.7025),
+        ("quadrotor", Method::AsFlCorrected, 0.4667, 0.1929, 0.8756),
+    ];
+    println!("(lambda_min(method) - lambda_min(as)) / lambda_min(as) over 20 random feasible paths");
+    println!("  {:<10} {:<16} {:>10} {:>10} {:>10}", "case", "method", "median", "min", "max");
     for (case, paths) in [("unicycle", &uni), ("quadrotor", &quad)] {
         for e in paths.iter() {
             for (method, m) in &e.methods {
@@ -408,7 +419,7 @@ fn as_fl_variants_against_as_on_random_paths() {
         }
         let mut reference: Vec<f64> = paths.iter().map(|e| e.methods[&Method::As].lambda_min).collect();
         println!("  {case:<10} {:<16} {:>10.4} (median lambda_min, absolute)", "as", median(&mut reference));
-        for method in [Method::AsFl, Method::AsFlBrunovsky, Method::AsFlCorrected] {
+        for &(_, method, median_then, min_then, max_then) in measured.iter().filter(|m| m.0 == case) {
             let mut rel: Vec<f64> = paths
                 .iter()
                 .map(|e| {
@@ -416,15 +427,21 @@ fn as_fl_variants_against_as_on_random_paths() {
                     (e.methods[&method].lambda_min - a) / a
                 })
                 .collect();
-            let worst = rel.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let (lo, hi) = rel.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
             let med = median(&mut rel);
-            println!("  {case:<10} {:<16} {med:>10.4} {lo:>10.4} {hi:>10.4} {worst:>10.4}", method.name());
+            println!("  {case:<10} {:<16} {med:>10.4} {lo:>10.4} {hi:>10.4}", method.name());
+            for (what, found, then) in [("median", med, median_then), ("min", lo, min_then), ("max", hi, max_then)] {
+                assert!((found - then).abs() <= 5e-3, "{case} {method}: {what} {found:.4}, measured {then:.4}");
+            }
+            match case {
+                "unicycle" => assert!(med.abs() < 0.01, "{case} {method}: median {med:.4}"),
+                _ => assert!(med > 0.25, "{case} {method}: median {med:.4}"),
+            }
         }
     }
 }
 
-/// Item 7 for one robot: the gradient of `||G||_mu` through `Grad<W>` control points (every
+/// For one robot: the gradient of `||G||_mu` through `Grad<W>` control points (every
 /// coordinate of every control point seeded, `W = K L`) against finite differences of the `f64`
 /// pipeline, for every method; and the gradient of every constraint.
 ///
@@ -486,7 +503,7 @@ fn check_gradients<M, const N: usize, const K: usize, const NE: usize, const W: 
         let scale = fd.amax();
         assert!(scale > 1e-3, "{method}: the objective does not depend on the control points");
         println!(
-            "item 7: {} {:<16} max |AD - FD| / max |FD| = {:.1e}",
+            "{} {:<16} max |AD - FD| / max |FD| = {:.1e}",
             problem.model.name(),
             method.name(),
             (grad - fd).amax() / scale
@@ -513,11 +530,7 @@ fn check_gradients<M, const N: usize, const K: usize, const NE: usize, const W: 
             problem.constraint_label(kinds[i].0, kinds[i].1)
         );
     }
-    println!(
-        "item 7: {} {} constraints, max |AD - FD| / (0.01 + max |FD|) = {worst:.1e}",
-        problem.model.name(),
-        fd.len()
-    );
+    println!("{} {} constraints, max |AD - FD| / (0.01 + max |FD|) = {worst:.1e}", problem.model.name(), fd.len());
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! Times the phases of one evaluation (sampling, Gramian, constraints) in f64 and in 10-wide
-//! duals, and the reverse-mode objective gradient: `./target/release/examples/phase_times
+//! duals, and the reverse-mode objective gradient: `./target/release/phase_times
 //! unicycle as [phase] [repetitions]`.
 use flatsense::AnyProblem;
 use flatsense::gramian::Method;

@@ -2,9 +2,7 @@
 //! never end or never start (`/dev/zero`, a FIFO nobody writes to), all answered with an error
 //! naming the flag, field or path, in time and without an allocation failure or a panic.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use std::time::Duration;
 
 /// Bound on every command here: a FIFO is given up after 5 s.

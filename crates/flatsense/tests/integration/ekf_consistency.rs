@@ -25,8 +25,7 @@
 //!   noise): the inconsistency comes from the prediction of DESIGN.md section 7, not from the
 //!   mapping back to `q` by letter eq. (11).
 
-mod common;
-
+use crate::common::{QUADROTOR_GENTLE_PATH, UNICYCLE_PATH};
 use flatsense::AnyProblem;
 use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
 use flatsense::horizon::Horizon;
@@ -42,12 +41,6 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
-/// The feasible unicycle path of `examples/evaluate_path.rs`.
-const UNICYCLE_PATH: [[f64; 2]; 6] = [[14.0, 1.0], [12.5, 1.0], [10.0, 2.0], [7.0, 5.0], [5.0, 8.0], [3.0, 10.0]];
-/// A gentle quadrotor path from rest at (10, 1): four control points at the start make velocity,
-/// acceleration and jerk zero and the thrust hover at `t0`.
-const QUADROTOR_PATH: [[f64; 2]; 8] =
-    [[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [9.5, 1.5], [8.5, 2.5], [7.5, 3.5], [7.0, 4.0]];
 /// Monte Carlo runs per NEES average.
 const RUNS: usize = 200;
 /// Factor on `P0` and `R` that puts the filters in the regime where their linearisations hold.
@@ -89,10 +82,10 @@ fn unicycle() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
 }
 
 fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) {
-    let AnyProblem::PlanarQuadrotor(problem) = feasible_problem("quadrotor", &QUADROTOR_PATH) else {
+    let AnyProblem::PlanarQuadrotor(problem) = feasible_problem("quadrotor", &QUADROTOR_GENTLE_PATH) else {
         panic!("quadrotor")
     };
-    let traj = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_PATH), problem.horizon.step);
+    let traj = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_GENTLE_PATH), problem.horizon.step);
     (problem, traj)
 }
 
@@ -121,7 +114,7 @@ fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
     traj: &Trajectory<f64, N, K, NE>,
 ) -> [f64; 2] {
     let truth = execute(&problem.model, traj);
-    let setup = common::filter_setup(problem);
+    let setup = crate::common::filter_setup(problem);
     let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
     let l0 = p0.cholesky().expect("P0 is SPD").l();
     let mut sums = [0.0; 2];
@@ -215,7 +208,7 @@ fn execution_of_the_example_paths_handles_the_knots() {
     let (problem, traj) = quadrotor();
     assert!(!traj.left_limits.is_empty(), "the quadrotor's knots lie on samples");
     let coarse = execution_error(&problem.model, &traj);
-    let half = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_PATH), 0.05);
+    let half = sample_with(&problem, problem.spline.clone(), &vectors(&QUADROTOR_GENTLE_PATH), 0.05);
     let fine = execution_error(&problem.model, &half);
     let ratio = coarse / fine;
     assert!(coarse < 1e-7 && ratio > 8.0, "quadrotor: {coarse:e} at dT = 0.1, ratio {ratio}");
@@ -243,7 +236,7 @@ fn measurement_noise_is_seeded_and_has_covariance_r() {
 #[test]
 fn broken_run_inputs_are_errors_not_nans() {
     let (problem, traj) = unicycle();
-    let setup = common::filter_setup(&problem);
+    let setup = crate::common::filter_setup(&problem);
     let truth = execute(&problem.model, &traj);
     let mut z = measurements(&problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
     let q0 = problem.initial_state;

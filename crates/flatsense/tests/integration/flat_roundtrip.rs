@@ -2,13 +2,11 @@
 //! random points, flat jets map back to the states and inputs they came from, and the planned
 //! inputs integrated through `q' = f(q, u)` reproduce the planned states as `dT -> 0`.
 
-mod common;
-
-use approx::assert_relative_eq;
-use common::{
+use crate::common::{
     QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rk4_step, rng, rows,
     sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
+use approx::assert_relative_eq;
 use flatsense::horizon::Horizon;
 use flatsense::linalg::wrap_angle;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
@@ -235,4 +233,24 @@ fn a_prefix_of_the_horizon_samples_the_same_trajectory() {
     let s = unicycle.sampler();
     let uniform = Sampler::new(s.spline().clone(), TimingLaw::Uniform, *s.horizon(), 2);
     check(&unicycle.model, &uniform, &u);
+}
+
+/// The example plans shipped beside the scenarios are the paths these tests use, and feasible.
+#[test]
+fn the_shipped_example_plans_are_the_test_paths() {
+    let read = |name: &str| -> Vec<[f64; 2]> {
+        let path = format!("{}/../../scenarios/{name}-example-plan.json", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let plan: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+        serde_json::from_value(plan["control_points"].clone()).expect("control points")
+    };
+    assert_eq!(read("unicycle"), crate::common::UNICYCLE_PATH);
+    assert_eq!(read("quadrotor"), crate::common::QUADROTOR_PATH);
+    for (name, path) in
+        [("unicycle", &crate::common::UNICYCLE_PATH[..]), ("quadrotor", &crate::common::QUADROTOR_PATH[..])]
+    {
+        let problem = flatsense::AnyProblem::from_scenario(&flatsense::Scenario::load(name).unwrap()).unwrap();
+        let evaluation = problem.evaluate(&path.iter().map(|p| p.to_vec()).collect::<Vec<_>>()).unwrap();
+        assert!(evaluation.feasible, "{name}: {} ({:e})", evaluation.worst_constraint, evaluation.max_violation);
+    }
 }

@@ -1,7 +1,5 @@
 //! Helpers of the end-to-end tests: running the binary, reading its answer, temporary folders.
 
-#![allow(dead_code)] // Each test file uses its own subset.
-
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};

@@ -1,4 +1,4 @@
-//! Fuzzed inputs (issue 5 item 4): mutated scenario text of both shipped robots, pushed through
+//! Fuzzed inputs: mutated scenario text of both shipped robots, pushed through
 //! parse, validate, Problem 1 and one evaluation; and mutated plan JSON pushed through the plan
 //! format, the initial-guess conversion and the evaluation of a valid scenario. Every case must end
 //! in an error or a valid result — never a panic — and an `Ok` evaluation must hold only finite
@@ -9,9 +9,7 @@
 //! negatives, huge, tiny, subnormal, non-finite and integral values, and goes on past validation
 //! into the library. Run with `--nocapture` to see how deep the cases reach.
 
-mod common;
-
-use common::{QUADROTOR_PATH, UNICYCLE_PATH};
+use crate::common::{QUADROTOR_PATH, UNICYCLE_PATH};
 use flatsense::AnyProblem;
 use flatsense::plan::{InitialGuess, initial_decision};
 use flatsense::problem::Evaluation;

@@ -2,9 +2,7 @@
 //! run, identified by the scenario's content, named by a safe slug, replaced whole; and the exit
 //! code 3 of an experiment in which every path failed.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::os::unix::fs::MetadataExt;

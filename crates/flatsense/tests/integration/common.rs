@@ -1,7 +1,5 @@
 //! Helpers shared by the integration tests: seeded draws, central finite differences, the shipped
 //! scenarios' problems and hand-made feasible paths, an RK4 step of the dynamics.
-// Each test binary uses a different subset of these helpers.
-#![allow(dead_code)]
 
 use flatsense::AnyProblem;
 use flatsense::Real;
@@ -102,13 +100,19 @@ pub fn quadrotor_problem() -> Problem<PlanarQuadrotor, 6, 2, 8> {
 }
 
 /// A feasible unicycle path from `q0 = (14, 1, -pi)`: `P1` is the start, `P2` lies on the heading
-/// ray, the rest is a gentle left turn towards the markers.
+/// ray, the rest is a gentle left turn towards the markers (`scenarios/unicycle-example-plan.json`).
 pub const UNICYCLE_PATH: [[f64; 2]; 6] = [[14.0, 1.0], [12.5, 1.0], [10.0, 2.0], [7.0, 5.0], [5.0, 8.0], [3.0, 10.0]];
 
 /// A feasible quadrotor path from rest at `(10, 1)`: the first four control points equal the start
-/// (velocity, acceleration and jerk vanish at `t0`, thrust = hover), then a gentle climb to the left.
+/// (velocity, acceleration and jerk vanish at `t0`, thrust = hover), then a gentle climb to the left
+/// (`scenarios/quadrotor-example-plan.json`).
 pub const QUADROTOR_PATH: [[f64; 2]; 8] =
     [[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [9.0, 2.0], [7.5, 3.5], [6.0, 5.0], [5.0, 6.5]];
+
+/// A gentler quadrotor path from rest at `(10, 1)`, on which the filters' NEES table of
+/// `ekf_consistency.rs` is measured (the flat EKF's linearisation is poor on steeper climbs).
+pub const QUADROTOR_GENTLE_PATH: [[f64; 2]; 8] =
+    [[10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [10.0, 1.0], [9.5, 1.5], [8.5, 2.5], [7.5, 3.5], [7.0, 4.0]];
 
 /// Control points as vectors.
 pub fn points<const L: usize>(path: &[[f64; 2]; L]) -> Vec<SVector<f64, 2>> {

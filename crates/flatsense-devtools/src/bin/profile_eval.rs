@@ -1,5 +1,5 @@
 //! Repeats one objective + gradient evaluation (for profilers):
-//! `./target/release/examples/profile_eval unicycle as [repetitions] [gradient]`.
+//! `./target/release/profile_eval unicycle as [repetitions] [gradient]`.
 use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};

@@ -1,4 +1,5 @@
-//! Compares the exact objective gradient with central finite differences at a random start.
+//! Compares the exact objective gradient with central finite differences at a random start:
+//! `cargo run --release -p flatsense-devtools --bin check_gradient`.
 use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::random::{path_rng, random_feasible};

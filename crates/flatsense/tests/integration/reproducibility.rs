@@ -1,12 +1,10 @@
-//! Seeded reproducibility of the Monte-Carlo experiment (issues 4 and 5): the same seed gives the
+//! Seeded reproducibility of the Monte-Carlo experiment: the same seed gives the
 //! same paths, plans and estimator metrics (timing aside) run after run and whatever the number
 //! of threads; another seed gives other random paths. And the statistics of `summarize` on small
 //! hand-computed cases: means, sample standard deviations, the sign of an improvement, rank-sum
 //! p-values, and a missing value left out and counted.
 
-mod common;
-
-use common::unicycle_problem;
+use crate::common::unicycle_problem;
 use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::run_path;
 use flatsense::experiment::{

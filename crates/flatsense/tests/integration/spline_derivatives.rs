@@ -2,9 +2,7 @@
 //! interpolation, derivatives of every order against finite differences of the order below,
 //! vanishing derivatives above the degree, and polynomial continuation outside `[0, 1]`.
 
-mod common;
-
-use common::{rng, uniform};
+use crate::common::{rng, uniform};
 use flatsense::spline::BSpline;
 use nalgebra::SVector;
 use rand_chacha::ChaCha8Rng;

@@ -1,7 +1,7 @@
 //! Prints every evaluation of one solve (objective, largest constraint value) as the planner
 //! runs it (the scenario's constraint rows).
 //!
-//! `cargo run --release -p flatsense --example trace_solve -- unicycle as 6 [index]` (the planner
+//! `cargo run --release -p flatsense-devtools --bin trace_solve -- unicycle as 6 [index]` (the planner
 //! bench's starts are seed 1, index 0..20)
 
 use flatsense::AnyProblem;

@@ -1,9 +1,7 @@
 //! Files written by `flatsense plan`: non-regular targets refused and left alone, links never
 //! followed, concurrent writers leaving one whole file, and no output left by a failed command.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use std::os::unix::fs::FileTypeExt;
 use std::process::Stdio;
 

@@ -1,0 +1,9 @@
+//! The `flatsense` binary end to end, one module per behaviour, built as one test binary (one
+//! link instead of one per file).
+
+mod common;
+
+mod bounded_inputs;
+mod commands;
+mod experiment_folder;
+mod outputs;
