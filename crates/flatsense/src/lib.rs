@@ -16,6 +16,31 @@
 //!
 //! Every model map is written once, generic over the scalar type ([`Real`]), so that `f64` and
 //! dual numbers (num-dual) run the same code and every Jacobian and gradient is exact.
+//!
+//! # Quick start
+//!
+//! ```
+//! use flatsense::{AnyProblem, InitialGuess, Method, Scenario, Status};
+//!
+//! # fn main() -> Result<(), flatsense::Error> {
+//! // the letter's Case A: a unicycle ranging two markers (scenarios/unicycle.toml)
+//! let scenario = Scenario::load("unicycle")?;
+//! let problem = AnyProblem::from_scenario(&scenario)?;
+//! // maximise the mu-norm of the AS-FL Gramian (letter eq. 21) from a seeded random path
+//! let plan = problem.plan(Method::AsFl, InitialGuess::Random { seed: 1, index: 0 })?;
+//! println!("{} after {} evaluations: lambda_min {:.1}, exact {:.1}",
+//!     plan.status, plan.evaluations, plan.lambda_min, plan.lambda_min_as);
+//! // the plan evaluated with every Gramian method, and checked against every constraint
+//! let evaluation = problem.evaluate(&plan.control_points)?;
+//! assert!(evaluation.feasible && plan.status != Status::Infeasible);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! The crate root re-exports what that takes; the modules hold the pipeline's stages, each
+//! usable on its own (DESIGN.md section 2): [`scenario`] -> [`model`] and [`sensor`] ->
+//! [`spline`] -> [`timing`] -> [`trajectory`] -> [`gramian`] and [`objective`] -> [`problem`]
+//! -> [`plan`] -> [`estimate`] -> [`experiment`].
 #![warn(missing_docs)]
 
 mod any_problem;

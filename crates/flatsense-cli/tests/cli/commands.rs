@@ -2,6 +2,7 @@
 //! read back as initial guesses, `scenario show|check`, a smoke `experiment` of both scenarios
 //! with every output file, results independent of `--threads`, the refusal to overwrite another
 //! run, and bad inputs that exit with code 2, without a panic and without leaving a file behind.
+//! One file: every subcommand's contract, read side by side.
 
 use crate::common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir};
 use flatsense::scenario::Scenario;

@@ -1,6 +1,7 @@
 //! Experiments of the letter's Sec. IV (Fig. 1): the Monte-Carlo study and its statistics.
 
 pub mod monte_carlo;
+mod rank_sum;
 pub mod stats;
 pub mod summary;
 

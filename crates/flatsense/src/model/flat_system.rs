@@ -97,7 +97,7 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
 
     /// Whether the sensed position is the flat output itself (`position_of_eta(eta)` returns
     /// `eta[0..2]`, bit for bit): then a gradient pass that needs only the positions reads them
-    /// from the jets' values (both shipped robots; checked in `tests/flat_roundtrip.rs`).
+    /// from the jets' values (both shipped robots; checked in the integration test `flat_roundtrip`).
     fn flat_output_is_position(&self) -> bool {
         false
     }

@@ -19,6 +19,7 @@
 //! ```
 
 mod build;
+mod checks;
 mod config;
 mod input;
 mod limits;

@@ -4,12 +4,16 @@
 mod common;
 
 mod adjoint_gradients;
+mod constraint_rows;
 mod ekf_consistency;
 mod flat_roundtrip;
 mod fuzz_inputs;
+mod fuzz_plans;
+mod gradients;
 mod gramian_identities;
 mod jacobians;
 mod planner;
 mod reproducibility;
 mod scenario_errors;
+mod scenario_format;
 mod spline_derivatives;
