@@ -31,21 +31,31 @@ fn rate<T: Real, const D: usize>(
     out
 }
 
-/// Integrates the information ODE over `steps` RK4 steps of `h` from `prior`.
+/// The grid the information ODE is integrated on: RK4 steps of `h` seconds, the entries of `A`
+/// that may be non-zero, and the half-step samples where the inputs jump.
+#[derive(Debug, Clone, Copy)]
+pub struct OdeGrid<'a> {
+    /// number of RK4 steps
+    pub steps: usize,
+    /// the step `h`, s
+    pub h: f64,
+    /// `(row, col)` of every entry of `A` that may be non-zero ([`dense_pattern`] when unknown)
+    pub pattern: &'a [(usize, usize)],
+    /// the half-step samples where the inputs jump (the spline's knots on samples)
+    pub jumps: &'a [usize],
+}
+
+/// Integrates the information ODE on `grid` from `prior`.
 ///
 /// `coefficients(j, left)` returns `(A, Q)` at half-step sample `j` (`t = j h / 2`), as the end
 /// of a step when `left` (the left limit where the inputs jump); it is called once per sample in
-/// increasing order, twice (left, then right) at the samples listed in `jumps`. `pattern` lists
-/// the entries of `A` that may be non-zero (use [`dense_pattern`] when unknown).
+/// increasing order, twice (left, then right) at the samples listed in `grid.jumps`.
 pub fn integrate_information<T: Real, const D: usize>(
     prior: SMatrix<T, D, D>,
-    steps: usize,
-    h: f64,
-    pattern: &[(usize, usize)],
-    jumps: &[usize],
+    grid: &OdeGrid<'_>,
     coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
 ) -> SMatrix<T, D, D> {
-    integrate_with(prior, steps, h, pattern, jumps, coefficients, |_, _| {})
+    integrate_with(prior, grid, coefficients, |_, _| {})
 }
 
 /// The coefficients `(A, Q)` of one step's three RK4 stages: start, midpoint, end.
@@ -55,13 +65,11 @@ type Stages<T, const D: usize> = [(SMatrix<T, D, D>, SMatrix<T, D, D>); 3];
 /// step's stage coefficients.
 fn integrate_with<T: Real, const D: usize>(
     prior: SMatrix<T, D, D>,
-    steps: usize,
-    h: f64,
-    pattern: &[(usize, usize)],
-    jumps: &[usize],
+    grid: &OdeGrid<'_>,
     mut coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
     mut each_step: impl FnMut(&SMatrix<T, D, D>, &Stages<T, D>),
 ) -> SMatrix<T, D, D> {
+    let OdeGrid { steps, h, pattern, jumps } = *grid;
     let mut g = prior;
     let mut start = coefficients(0, false);
     for i in 0..steps {
@@ -147,20 +155,17 @@ pub struct CoefficientSensitivities<const D: usize> {
 /// of `J` with respect to anything the coefficients depend on is then
 /// `sum_j <dJ/dA_j, dA_j> + <dJ/dQ_j, dQ_j>`, at the cost of about two more integrations
 /// whatever the number of variables. Returns `G(t_f)`.
-#[allow(clippy::too_many_arguments)]
 pub fn information_adjoint<const D: usize, E>(
     prior: SMatrix<f64, D, D>,
-    steps: usize,
-    h: f64,
-    pattern: &[(usize, usize)],
-    jumps: &[usize],
+    grid: &OdeGrid<'_>,
     coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
     sensitivity: impl FnOnce(&SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>, E>,
     out: &mut CoefficientSensitivities<D>,
 ) -> Result<SMatrix<f64, D, D>, E> {
+    let OdeGrid { steps, h, pattern, jumps } = *grid;
     out.states.clear();
     out.stages.clear();
-    let g = integrate_with(prior, steps, h, pattern, jumps, coefficients, |g, stages| {
+    let g = integrate_with(prior, grid, coefficients, |g, stages| {
         out.states.push(*g);
         out.stages.push(*stages);
     });

@@ -13,7 +13,7 @@ pub mod sensitivity;
 
 pub use brunovsky::as_fl_gramian;
 pub(crate) use integrate::information_adjoint;
-pub use integrate::{CoefficientSensitivities, dense_pattern, integrate_information};
+pub use integrate::{CoefficientSensitivities, OdeGrid, dense_pattern, integrate_information};
 pub use sensitivity::{as_gramian, dynamics_pattern};
 
 use crate::sensor::RangeSensor;

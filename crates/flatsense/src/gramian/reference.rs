@@ -6,7 +6,7 @@
 //! ([`integrate_information`]). None of them is on the planner's hot path.
 
 pub use super::brunovsky::brunovsky_quadrature;
-pub use super::integrate::{dense_pattern, integrate_information};
+pub use super::integrate::{OdeGrid, dense_pattern, integrate_information};
 
 use super::brunovsky::eta_measurement_information;
 use super::sensitivity::state_measurement_information;
@@ -31,27 +31,22 @@ where
 {
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
     let mut failure = None;
-    let g = integrate_information(
-        info.extended_prior,
-        traj.horizon.steps,
-        traj.horizon.step,
-        &dense_pattern(NE),
-        &jumps,
-        |j, left| {
-            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
-            let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
-            let mut w = SMatrix::<f64, NE, NE>::zeros();
-            let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
-            match state_measurement_information(info, &q, j, traj.horizon.time(j)) {
-                Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                }
+    let pattern = dense_pattern(NE);
+    let grid = OdeGrid { steps: traj.horizon.steps, h: traj.horizon.step, pattern: &pattern, jumps: &jumps };
+    let g = integrate_information(info.extended_prior, &grid, |j, left| {
+        let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+        let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
+        let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
+        let mut w = SMatrix::<f64, NE, NE>::zeros();
+        let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
+        match state_measurement_information(info, &q, j, traj.horizon.time(j)) {
+            Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
+            Err(e) => {
+                failure.get_or_insert(e);
             }
-            (a, w)
-        },
-    );
+        }
+        (a, w)
+    });
     failure.map_or(Ok(g), Err)
 }
 
@@ -71,36 +66,37 @@ where
     let prior = congruence(&j0, &info.extended_prior);
     let mut failure = None;
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
-    let g =
-        integrate_information(prior, traj.horizon.steps, traj.horizon.step, &dense_pattern(NE), &jumps, |j, left| {
-            let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
-            let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
-            let dv = jacobian(
-                |e| {
-                    let qe = model.eta_to_extended(e);
-                    let (em, gamma) = model.decoupling(&qe);
-                    em * ue + gamma
-                },
-                &traj.eta(j),
-            );
-            let mut a = SMatrix::<f64, NE, NE>::zeros();
-            for i in 0..NE - K {
-                a[(i, i + K)] = 1.0;
+    let pattern = dense_pattern(NE);
+    let grid = OdeGrid { steps: traj.horizon.steps, h: traj.horizon.step, pattern: &pattern, jumps: &jumps };
+    let g = integrate_information(prior, &grid, |j, left| {
+        let ue = if left { traj.extended_input_left(j) } else { &traj.extended_input[j] };
+        let ue = ue.map(Tangent::<f64, Const<NE>>::from_re);
+        let dv = jacobian(
+            |e| {
+                let qe = model.eta_to_extended(e);
+                let (em, gamma) = model.decoupling(&qe);
+                em * ue + gamma
+            },
+            &traj.eta(j),
+        );
+        let mut a = SMatrix::<f64, NE, NE>::zeros();
+        for i in 0..NE - K {
+            a[(i, i + K)] = 1.0;
+        }
+        for r in 0..K {
+            for c in 0..NE {
+                a[(NE - K + r, c)] = dv[(r, c)];
             }
-            for r in 0..K {
-                for c in 0..NE {
-                    a[(NE - K + r, c)] = dv[(r, c)];
-                }
+        }
+        let w = match eta_measurement_information(model, info, traj, j) {
+            Ok((jp, w)) => congruence(&jp, &w),
+            Err(e) => {
+                failure.get_or_insert(e);
+                SMatrix::zeros()
             }
-            let w = match eta_measurement_information(model, info, traj, j) {
-                Ok((jp, w)) => congruence(&jp, &w),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    SMatrix::zeros()
-                }
-            };
-            (a, w)
-        });
+        };
+        (a, w)
+    });
     if let Some(e) = failure {
         return Err(e);
     }

@@ -1,7 +1,9 @@
 //! Method `as` (\[11\]): `G(t0) = P0^-1`, `G' = -A^T G - G A + H^T W H` along the planned trajectory
 //! by RK4 with step `dT` (stages at the half-step samples); `G(t_f) = G_c(-inf, t_f)`.
 
-use super::{CoefficientSensitivities, GramianError, Information, Method, information_adjoint, integrate_information};
+use super::{
+    CoefficientSensitivities, GramianError, Information, Method, OdeGrid, information_adjoint, integrate_information,
+};
 use crate::Real;
 use crate::error::Error;
 use crate::model::FlatSystem;
@@ -105,7 +107,8 @@ where
     let mut failure = None;
     let h = traj.horizon.step;
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
-    let g = integrate_information(info.prior.map(T::cst), traj.horizon.steps, h, pattern, &jumps, |j, left| {
+    let grid = OdeGrid { steps: traj.horizon.steps, h, pattern, jumps: &jumps };
+    let g = integrate_information(info.prior.map(T::cst), &grid, |j, left| {
         let q = &traj.state[j];
         let u = if left { traj.input_left(j) } else { &traj.input[j] };
         let a = model.dynamics_jacobian(q, u);
@@ -148,12 +151,10 @@ where
     let mut failure = None;
     let mut spectrum_found = None;
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
+    let grid = OdeGrid { steps: traj.horizon.steps, h: traj.horizon.step, pattern, jumps: &jumps };
     let result = information_adjoint(
         info.prior,
-        traj.horizon.steps,
-        traj.horizon.step,
-        pattern,
-        &jumps,
+        &grid,
         |j, left| {
             let q = traj.state[j].map(|x| x.re);
             let u = if left { traj.input_left(j) } else { &traj.input[j] }.map(|x| x.re);
@@ -179,52 +180,62 @@ where
     result?;
     let spectrum = spectrum_found.ok_or(GramianError::NonFinite { method: Method::As })?;
     let mut gradient = SVector::<f64, W>::zeros();
+    let local = LocalGradient { model, info, pattern, curvature };
     for (j, (a_bar, q_bar)) in work.samples.iter().enumerate() {
-        gradient += local_gradient(model, info, pattern, curvature, &traj.state[j], &traj.input[j], a_bar, q_bar);
+        gradient += local.along(&traj.state[j], &traj.input[j], a_bar, q_bar);
     }
     for (j, a_bar, q_bar) in &work.left {
-        gradient += local_gradient(model, info, pattern, curvature, &traj.state[*j], traj.input_left(*j), a_bar, q_bar);
+        gradient += local.along(&traj.state[*j], traj.input_left(*j), a_bar, q_bar);
     }
     Ok((spectrum, gradient))
 }
 
-/// `d (<A_bar, A(q, u)> + <Q_bar, Q(q)>)` along the `W` tangents of `q` and `u`.
-///
-/// The local gradient over `z = (q, u)` is formed in `f64` first, from the second derivatives
-/// `d^2 f / dq_i dz_m` of the `curvature` pattern (hyper-dual numbers, one cheap evaluation of `f`
-/// each) and the gradient of `<Q_bar, Q>` over the position; it is then chained with the `W`
-/// tangents the dual trajectory carries.
-#[allow(clippy::too_many_arguments)]
-fn local_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
-    model: &M,
-    info: &Information<N, NE>,
-    pattern: &[(usize, usize)],
-    curvature: &[(usize, usize)],
-    q: &SVector<Grad<W>, N>,
-    u: &SVector<Grad<W>, K>,
-    a_bar: &SMatrix<f64, N, N>,
-    q_bar: &SMatrix<f64, N, N>,
-) -> SVector<f64, W>
-where
-    M: FlatSystem<N, K, NE>,
-{
-    let (qv, uv) = (q.map(|x| x.re), u.map(|x| x.re));
-    let mut out = SVector::<f64, W>::zeros();
-    let mut chain = |m: usize, weight: f64| {
-        if weight != 0.0 {
-            out += derivative_of(if m < N { &q[m] } else { &u[m - N] }) * weight;
-        }
-    };
-    for &(column, m) in curvature {
-        let f = second_derivative(model, &qv, &uv, column, m);
-        let weight: f64 = pattern.iter().filter(|&&(_, i)| i == column).map(|&(k, i)| a_bar[(k, i)] * f[k]).sum();
-        chain(m, weight);
-    }
-    let position = SVector::<f64, 2>::new(qv[0], qv[1]);
-    if let Some(dp) = info.sensor.position_information_gradient(&position, &q_bar.fixed_view::<2, 2>(0, 0).into_owned())
+/// What the local gradients of method `as` read: the model, the sensor and priors, the sparsity of
+/// `A` and the second derivatives of `f` that may be non-zero.
+struct LocalGradient<'a, M, const N: usize, const NE: usize> {
+    model: &'a M,
+    info: &'a Information<N, NE>,
+    pattern: &'a [(usize, usize)],
+    curvature: &'a [(usize, usize)],
+}
+
+impl<M, const N: usize, const NE: usize> LocalGradient<'_, M, N, NE> {
+    /// `d (<A_bar, A(q, u)> + <Q_bar, Q(q)>)` along the `W` tangents of `q` and `u`.
+    ///
+    /// The local gradient over `z = (q, u)` is formed in `f64` first, from the second derivatives
+    /// `d^2 f / dq_i dz_m` of the `curvature` pattern (hyper-dual numbers, one cheap evaluation of
+    /// `f` each) and the gradient of `<Q_bar, Q>` over the position; it is then chained with the
+    /// `W` tangents the dual trajectory carries.
+    fn along<const K: usize, const W: usize>(
+        &self,
+        q: &SVector<Grad<W>, N>,
+        u: &SVector<Grad<W>, K>,
+        a_bar: &SMatrix<f64, N, N>,
+        q_bar: &SMatrix<f64, N, N>,
+    ) -> SVector<f64, W>
+    where
+        M: FlatSystem<N, K, NE>,
     {
-        chain(0, dp[0]);
-        chain(1, dp[1]);
+        let Self { model, info, pattern, curvature } = *self;
+        let (qv, uv) = (q.map(|x| x.re), u.map(|x| x.re));
+        let mut out = SVector::<f64, W>::zeros();
+        let mut chain = |m: usize, weight: f64| {
+            if weight != 0.0 {
+                out += derivative_of(if m < N { &q[m] } else { &u[m - N] }) * weight;
+            }
+        };
+        for &(column, m) in curvature {
+            let f = second_derivative(model, &qv, &uv, column, m);
+            let weight: f64 = pattern.iter().filter(|&&(_, i)| i == column).map(|&(k, i)| a_bar[(k, i)] * f[k]).sum();
+            chain(m, weight);
+        }
+        let position = SVector::<f64, 2>::new(qv[0], qv[1]);
+        if let Some(dp) =
+            info.sensor.position_information_gradient(&position, &q_bar.fixed_view::<2, 2>(0, 0).into_owned())
+        {
+            chain(0, dp[0]);
+            chain(1, dp[1]);
+        }
+        out
     }
-    out
 }

@@ -15,7 +15,7 @@ use crate::common::{
 use crate::common::{eigenvalues, unicycle_problem, uniform};
 use flatsense::gramian::reference::{brunovsky_quadrature, eta_exact_gramian, extended_gramian};
 use flatsense::gramian::sensitivity::as_gramian;
-use flatsense::gramian::{Information, Method, dense_pattern, integrate_information};
+use flatsense::gramian::{Information, Method, OdeGrid, dense_pattern, integrate_information};
 use flatsense::gramian::{as_fl_gramian, dynamics_pattern};
 use flatsense::horizon::Horizon;
 use flatsense::model::FlatSystem;
@@ -98,14 +98,12 @@ where
         let traj = sample(problem, &problem.spline, dt, path);
         let steps = traj.horizon.steps;
         let quadrature = brunovsky_quadrature(&problem.model, &info, &traj).expect("regular");
-        let from_zero = integrate_information(SMatrix::zeros(), steps, dt, &dense_pattern(NE), &[], |j, _| {
-            (ab, eta_measurement(&info, &traj, j))
-        });
+        let pattern = dense_pattern(NE);
+        let grid = OdeGrid { steps, h: dt, pattern: &pattern, jumps: &[] };
+        let from_zero = integrate_information(SMatrix::zeros(), &grid, |j, _| (ab, eta_measurement(&info, &traj, j)));
         let j0 = problem.model.eta_jacobian(&traj.eta(0));
         let prior = j0.transpose() * info.extended_prior * j0;
-        let from_prior = integrate_information(prior, steps, dt, &dense_pattern(NE), &[], |j, _| {
-            (ab, eta_measurement(&info, &traj, j))
-        });
+        let from_prior = integrate_information(prior, &grid, |j, _| (ab, eta_measurement(&info, &traj, j)));
         let delta = -traj.horizon.time(traj.last());
         // exp(A_b delta) by its series, finite since A_b is nilpotent
         let (mut phi, mut term) = (SMatrix::<f64, NE, NE>::identity(), SMatrix::<f64, NE, NE>::identity());
