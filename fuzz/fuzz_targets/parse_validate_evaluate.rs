@@ -29,7 +29,7 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(e) = problem.evaluate(&points) {
         assert!(e.max_violation.is_finite() && e.max_violation >= 0.0, "max_violation {}", e.max_violation);
         assert!(e.path_length.is_finite(), "path_length {}", e.path_length);
-        for m in e.methods.values() {
+        for m in e.methods.values().filter(|m| m.error.is_none()) {
             assert!(m.lambda_min.is_finite() && m.mu_norm.is_finite(), "spectrum {} {}", m.lambda_min, m.mu_norm);
             assert!(m.gramian.iter().flatten().all(|x| x.is_finite()), "non-finite Gramian entry");
         }

@@ -24,6 +24,9 @@ pub enum SensorError {
     /// The covariance is not symmetric positive definite.
     #[error("sensor.noise_covariance is not symmetric positive definite")]
     NotPositiveDefinite,
+    /// The covariance is so small that the information of one sample overflows.
+    #[error("sensor.noise_covariance is too small: the information (R dT)^-1 of one sample is not finite")]
+    Overflow,
 }
 
 /// Minimum distance to a marker below which the range Jacobian is treated as undefined, m.
@@ -57,8 +60,14 @@ impl RangeSensor {
         }
         let inv = covariance.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.inverse();
         let weight = inv / dt;
+        if weight.iter().any(|w| !w.is_finite()) {
+            return Err(SensorError::Overflow);
+        }
         let weight_factor = weight.clone().cholesky().ok_or(SensorError::NotPositiveDefinite)?.l();
         let whitening = weight_factor.transpose() * dt.sqrt();
+        if weight_factor.iter().chain(whitening.iter()).any(|w| !w.is_finite()) {
+            return Err(SensorError::Overflow);
+        }
         Ok(Self { markers, covariance, weight_factor, weight, whitening })
     }
 

@@ -13,7 +13,9 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         .methods
         .iter()
         .map(|(m, v)| {
-            (m.name().to_string(), json!({"gramian": v.gramian, "lambda_min": v.lambda_min, "mu_norm": v.mu_norm}))
+            let value =
+                json!({"gramian": v.gramian, "lambda_min": v.lambda_min, "mu_norm": v.mu_norm, "error": v.error});
+            (m.name().to_string(), value)
         })
         .collect();
     json!({
@@ -38,7 +40,8 @@ pub fn run(scenario: &str, plan: &Path, json: bool) -> Result<()> {
     }
     crate::outln!("{:<18} {:>14} {:>14}", "method", "lambda_min", "mu_norm");
     for (m, v) in &e.methods {
-        crate::outln!("{:<18} {:>14} {:>14}", m.name(), num(v.lambda_min), num(v.mu_norm));
+        let note = v.error.as_ref().map_or(String::new(), |e| format!("  ({e})"));
+        crate::outln!("{:<18} {:>14} {:>14}{note}", m.name(), num(v.lambda_min), num(v.mu_norm));
     }
     crate::outln!();
     crate::outln!("feasible        {}", e.feasible);

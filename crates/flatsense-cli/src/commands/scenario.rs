@@ -14,10 +14,11 @@ pub fn show(scenario: &str) -> Result<()> {
 pub fn check(scenario: &str) -> Result<()> {
     let (s, _) = load(scenario)?;
     crate::outln!(
-        "{scenario}: valid ({} robot, {} control points, {} samples)",
+        "{scenario}: valid ({} robot, {} control points, {} steps of {} s)",
         s.robot.kind(),
         s.spline.control_points,
-        s.steps()
+        s.steps(),
+        s.horizon.step
     );
     Ok(())
 }

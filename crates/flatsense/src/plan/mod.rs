@@ -1,7 +1,9 @@
 //! The planner: letter Problem 1 solved with exact gradients (DESIGN.md section 6).
 
 pub mod blocks;
+mod budget;
 pub mod decision;
+mod evaluation_cache;
 pub mod evaluator;
 pub mod nlopt;
 pub mod nlp;

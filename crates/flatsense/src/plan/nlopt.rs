@@ -2,6 +2,8 @@
 //! selectable) driving an [`Nlp`], with its evaluation cache (one evaluation per point, values
 //! alone at line-search points where they match), screening rounds and fallback runs.
 
+use super::budget::Budget;
+use super::evaluation_cache::EvaluationCache;
 use super::nlp::{Nlp, NlpSolver, SolveOutcome};
 use super::screening::{SCREENING_ROUNDS, grow, initial_working_set};
 use super::status::Status;
@@ -17,62 +19,6 @@ pub struct NloptSolver {
     pub settings: SolverConfig,
 }
 
-struct Shared<'a> {
-    nlp: &'a mut dyn Nlp,
-    tolerance: f64,
-    constraints: Vec<f64>,
-    gradient: Vec<f64>,
-    jacobian: Vec<f64>,
-    evaluations: usize,
-    best: Option<(Vec<f64>, f64, f64)>,
-    message: Option<String>,
-    cached_x: Vec<f64>,
-    cached: Option<f64>,
-    /// whether the cached point's gradient and Jacobian were computed
-    cached_derivatives: bool,
-    /// evaluate values alone where NLopt asks for no derivatives ([`Nlp::values_match_derivatives`])
-    lazy: bool,
-    /// objective scale `1 / |f(x0)|`: SLSQP starts from an identity Hessian, so an unscaled
-    /// objective of ~100 with gradients of ~10 per metre would first jump ~10 m
-    scale: f64,
-}
-
-impl Shared<'_> {
-    /// Evaluates at `x` (with the derivatives when `derivatives` or when values alone could round
-    /// differently) unless the cached point has what is asked; records the best feasible point.
-    /// A point counts as one evaluation, whether its derivatives come at once or later.
-    fn at(&mut self, x: &[f64], derivatives: bool) -> Option<f64> {
-        let needed = derivatives || !self.lazy;
-        let same = self.cached_x.as_slice() == x;
-        if same && (self.cached_derivatives || !needed || self.cached.is_none()) {
-            return self.cached;
-        }
-        if !same {
-            self.cached_x.clear();
-            self.cached_x.extend_from_slice(x);
-            self.evaluations += 1;
-        }
-        self.cached_derivatives = needed;
-        let derivatives = needed.then_some((&mut self.gradient[..], &mut self.jacobian[..]));
-        let result = self.nlp.evaluate(x, &mut self.constraints, derivatives);
-        self.cached = match result {
-            Ok(f) => {
-                let violation = self.constraints.iter().fold(0.0f64, |a, &c| a.max(c));
-                let better = self.best.as_ref().is_none_or(|b| f > b.1);
-                if violation <= self.tolerance && better {
-                    self.best = Some((x.to_vec(), f, violation));
-                }
-                Some(f)
-            }
-            Err(e) => {
-                self.message = Some(e);
-                None
-            }
-        };
-        self.cached
-    }
-}
-
 fn algorithm(a: Algorithm) -> nlopt::Algorithm {
     match a {
         Algorithm::Slsqp => nlopt::Algorithm::Slsqp,
@@ -82,13 +28,27 @@ fn algorithm(a: Algorithm) -> nlopt::Algorithm {
     }
 }
 
+/// How one NLopt run is set up: the objective's scale (`None`: unscaled) and the algorithm.
+#[derive(Debug, Clone, Copy)]
+struct RunSetup {
+    scale: Option<f64>,
+    method: Algorithm,
+}
+
+/// The constraint rows NLopt sees (`solver.constraint_rows = "screened"`), with each row's scale.
+struct WorkingSet {
+    rows: Vec<usize>,
+    scales: Vec<f64>,
+}
+
 impl NlpSolver for NloptSolver {
     /// Runs NLopt on the raw objective. When that ends without improving on the start by 0.1 %
     /// (SLSQP's first quasi-Newton step from an identity Hessian can overshoot into a region it
     /// does not come back from, or its merit function settles on a feasible point worse than the
     /// start), it runs again from the best point with the objective scaled to 10 there (shorter
     /// first steps), then, if still stalled, with CCSAQ (conservative, feasible, monotone
-    /// iterations). The best result is kept; evaluations and time add up.
+    /// iterations). The best result is kept; every run draws on the solve's one budget of
+    /// evaluations and time ([`Budget`]), and the solve never ends below its feasible start.
     ///
     /// With [`Nlp::constraint_scales`], NLopt sees only the working set of constraints near
     /// activity (SLSQP's least-squares subproblem costs grow with their number: ~1800 rows, most
@@ -96,82 +56,157 @@ impl NlpSolver for NloptSolver {
     /// that came close at its final point join the set and it runs again from the best point, up
     /// to a last run with all of them. The best point is always feasible for *every* constraint.
     fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
+        let started = Instant::now();
+        let mut budget = Budget::new(&self.settings, started);
         let m = nlp.constraint_count();
-        let scales = nlp.constraint_scales().unwrap_or_default();
-        let mut working = if scales.len() == m {
-            let mut values = vec![0.0; m];
-            match nlp.evaluate(x0, &mut values, None) {
-                Ok(_) => initial_working_set(&values, &scales),
-                Err(_) => (0..m).collect(),
+        let (lower, upper) = nlp.bounds();
+        let x0: Vec<f64> = x0.iter().zip(lower.iter().zip(&upper)).map(|(v, (lo, hi))| v.clamp(*lo, *hi)).collect();
+        let mut seed = EvaluationCache::new(nlp, self.feasibility_tolerance());
+        // the start's evaluation chooses the working set and is the first run's first point
+        let mut working = match nlp.constraint_scales().filter(|s| s.len() == m) {
+            Some(scales) => {
+                let rows = match seed.at(nlp, &x0, false) {
+                    Some(_) => initial_working_set(&seed.constraints, &scales),
+                    None => (0..m).collect(),
+                };
+                WorkingSet { rows, scales }
             }
-        } else {
-            (0..m).collect()
+            None => WorkingSet { rows: (0..m).collect(), scales: vec![f64::INFINITY; m] },
         };
-        let scales = if scales.len() == m { scales } else { vec![f64::INFINITY; m] };
-        let first = self.screened(nlp, x0, None, self.settings.algorithm, &mut working, &scales);
+        let setup = RunSetup { scale: None, method: self.settings.algorithm };
+        let first = self.screened(nlp, &x0, Some(seed), setup, &mut working, &mut budget);
+        let floor = first.start;
         let f0 = first.initial_objective;
         let mut best = first.outcome;
-        if !f0.is_finite() || f0 == 0.0 || best.status == Status::Infeasible {
-            return best;
-        }
-        let fallbacks = [(Some(10.0 / f0.abs()), self.settings.algorithm), (None, Algorithm::Ccsaq)];
-        for (scale, algorithm) in fallbacks {
-            let stalled = best.objective.is_nan() || best.objective <= f0 + 1e-3 * f0.abs();
-            if !stalled {
-                break;
+        if f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
+            let fallbacks = [(Some(10.0 / f0.abs()), self.settings.algorithm), (None, Algorithm::Ccsaq)];
+            for (scale, method) in fallbacks {
+                let stalled = best.objective.is_nan() || best.objective <= f0 + 1e-3 * f0.abs();
+                if !stalled || budget.spent.is_some() {
+                    break;
+                }
+                let next = self.screened(nlp, &best.x, None, RunSetup { scale, method }, &mut working, &mut budget);
+                let next = next.outcome;
+                let (evaluations, message) = (best.evaluations + next.evaluations, best.message.clone());
+                if next.objective > best.objective {
+                    best = next;
+                }
+                best.evaluations = evaluations;
+                best.message = best.message.or(message);
             }
-            let next = self.screened(nlp, &best.x, scale, algorithm, &mut working, &scales).outcome;
-            let (evaluations, seconds) = (best.evaluations + next.evaluations, best.seconds + next.seconds);
-            let message = best.message.clone();
-            if next.objective > best.objective {
-                best = next;
-            }
-            best.evaluations = evaluations;
-            best.seconds = seconds;
-            best.message = best.message.or(message);
         }
+        let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));
+        if let Some((f, violation)) = floor
+            && !(best.objective >= f)
+        {
+            // never below the feasible start (a run that could not evaluate its start)
+            best.x = x0;
+            best.objective = f;
+            best.max_violation = violation;
+        }
+        if let Some(limit) = budget.spent
+            && !matches!(best.status, Status::Infeasible | Status::NumericalFailure)
+        {
+            best.status = limit;
+        }
+        if best.status == Status::Converged {
+            // errors at trial points the line searches stepped back from are not notes of a solve
+            // that converged
+            best.message = None;
+        }
+        best.seconds = started.elapsed().as_secs_f64();
         best
     }
+}
+
+/// The objective and largest constraint at `x` by values alone when feasible within `tolerance`
+/// (counted on `outcome`): the floor of a solve whose first run could not evaluate its start.
+fn feasible_value(nlp: &mut dyn Nlp, x: &[f64], tolerance: f64, outcome: &mut SolveOutcome) -> Option<(f64, f64)> {
+    let mut constraints = vec![0.0; nlp.constraint_count()];
+    outcome.evaluations += 1;
+    let f = nlp.evaluate(x, &mut constraints, None).ok()?;
+    let violation = constraints.iter().fold(0.0f64, |a, &c| a.max(c));
+    (f.is_finite() && violation <= tolerance).then_some((f, violation))
 }
 
 struct Attempt {
     outcome: SolveOutcome,
     initial_objective: f64,
+    /// the start's objective and largest constraint, when it could be evaluated and is feasible
+    start: Option<(f64, f64)>,
     /// every constraint at NLopt's final point (empty if it could not be evaluated)
     end_constraints: Vec<f64>,
+    /// whether the budget left no room for the run
+    skipped: bool,
+    /// what the run costs the solve's budget
+    charged: usize,
+}
+
+/// One NLopt run's shared state: the problem, its evaluations and the objective's scale.
+struct Run<'a> {
+    nlp: &'a mut dyn Nlp,
+    cache: EvaluationCache,
+    /// objective scale `1 / |f(x0)|`: SLSQP starts from an identity Hessian, so an unscaled
+    /// objective of ~100 with gradients of ~10 per metre would first jump ~10 m
+    scale: f64,
+}
+
+impl Run<'_> {
+    fn at(&mut self, x: &[f64], derivatives: bool) -> Option<f64> {
+        self.cache.at(self.nlp, x, derivatives)
+    }
 }
 
 impl NloptSolver {
+    /// A point counts as feasible (for the best point returned) within the library's feasibility
+    /// tolerance; NLopt works to the tighter `solver.constraint_tolerance`.
+    fn feasibility_tolerance(&self) -> f64 {
+        self.settings.constraint_tolerance.max(1e-12).max(FEASIBILITY_TOLERANCE)
+    }
+
     /// Grows the working set of constraints until NLopt's final point keeps every left-out
-    /// constraint far from active; the last round hands it all of them.
+    /// constraint far from active; the last round hands it all of them. The first round takes
+    /// `seed` (the start already evaluated), the others start afresh.
     fn screened(
         &self,
         nlp: &mut dyn Nlp,
         x0: &[f64],
-        scale: Option<f64>,
-        method: Algorithm,
-        working: &mut Vec<usize>,
-        scales: &[f64],
+        mut seed: Option<EvaluationCache>,
+        setup: RunSetup,
+        working: &mut WorkingSet,
+        budget: &mut Budget,
     ) -> Attempt {
         let m = nlp.constraint_count();
         let mut total: Option<Attempt> = None;
         let mut start = x0.to_vec();
         for round in 0..=SCREENING_ROUNDS {
             if round == SCREENING_ROUNDS {
-                *working = (0..m).collect();
+                working.rows = (0..m).collect();
             }
-            let mut attempt = self.attempt(nlp, &start, scale, method, working);
+            let cache = seed.take().unwrap_or_else(|| EvaluationCache::new(nlp, self.feasibility_tolerance()));
+            let mut attempt = match budget.next() {
+                Ok(limits) => self.attempt(nlp, cache, &start, setup, &working.rows, limits),
+                Err(limit) => skipped(&start, limit),
+            };
+            budget.charge(attempt.charged, attempt.outcome.status);
             if let Some(previous) = &total {
                 attempt.outcome.evaluations += previous.outcome.evaluations;
                 attempt.outcome.seconds += previous.outcome.seconds;
                 attempt.initial_objective = previous.initial_objective;
+                attempt.start = previous.start;
                 if attempt.outcome.message.is_none() {
                     attempt.outcome.message = previous.outcome.message.clone();
                 }
+                if attempt.skipped {
+                    // a round the budget left no room for keeps the point of the round before
+                    let (evaluations, seconds, status) =
+                        (attempt.outcome.evaluations, attempt.outcome.seconds, attempt.outcome.status);
+                    attempt.outcome = SolveOutcome { evaluations, seconds, status, ..previous.outcome.clone() };
+                }
             }
-            let tolerance = self.settings.constraint_tolerance.max(1e-12).max(FEASIBILITY_TOLERANCE);
-            let grown = grow(working, &attempt.end_constraints, scales, tolerance);
-            let done = !grown || working.len() == m;
+            let tolerance = self.feasibility_tolerance();
+            let grown = grow(&mut working.rows, &attempt.end_constraints, &working.scales, tolerance);
+            let done = !grown || working.rows.len() == m || budget.spent.is_some();
             start = attempt.outcome.x.clone();
             total = Some(attempt);
             if done {
@@ -181,60 +216,45 @@ impl NloptSolver {
         total.expect("at least one round")
     }
 
+    /// One NLopt run from `x0` on the rows `working`, within `(evaluations, seconds)`.
     fn attempt(
         &self,
         nlp: &mut dyn Nlp,
+        cache: EvaluationCache,
         x0: &[f64],
-        scale: Option<f64>,
-        method: Algorithm,
+        setup: RunSetup,
         working: &[usize],
+        (max_evaluations, max_seconds): (usize, f64),
     ) -> Attempt {
         let start = Instant::now();
         let n = nlp.dimension();
-        let m = nlp.constraint_count();
         let mw = working.len();
         let (lower, upper) = nlp.bounds();
         let tolerance = self.settings.constraint_tolerance.max(1e-12);
-        let lazy = nlp.values_match_derivatives();
-        let shared = RefCell::new(Shared {
-            nlp,
-            // a point counts as feasible (for the best point returned) within the library's
-            // feasibility tolerance; NLopt works to the tighter solver.constraint_tolerance
-            tolerance: tolerance.max(FEASIBILITY_TOLERANCE),
-            constraints: vec![0.0; m],
-            gradient: vec![0.0; n],
-            jacobian: vec![0.0; n * m],
-            evaluations: 0,
-            best: None,
-            message: None,
-            cached_x: Vec::new(),
-            cached: None,
-            cached_derivatives: false,
-            lazy,
-            scale: 1.0,
-        });
+        let shared = RefCell::new(Run { nlp, cache, scale: 1.0 });
         // NLopt minimises -f; a point that cannot be evaluated returns +inf, which SLSQP's line
         // search rejects.
-        let objective = |x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| -> f64 {
+        let objective = |x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Run>| -> f64 {
             let mut s = s.borrow_mut();
+            s.cache.requests += 1;
             let value = s.at(x, grad.is_some());
             if let Some(g) = grad {
                 match value {
                     Some(_) => {
                         let scale = s.scale;
-                        g.iter_mut().zip(&s.gradient).for_each(|(o, v)| *o = -v * scale)
+                        g.iter_mut().zip(&s.cache.gradient).for_each(|(o, v)| *o = -v * scale)
                     }
                     None => g.fill(0.0),
                 }
             }
             value.map_or(f64::INFINITY, |f| -f * s.scale)
         };
-        let constraint = |out: &mut [f64], x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Shared>| {
+        let constraint = |out: &mut [f64], x: &[f64], grad: Option<&mut [f64]>, s: &mut &RefCell<Run>| {
             let mut s = s.borrow_mut();
             let ok = s.at(x, grad.is_some()).is_some();
             if ok {
                 for (o, &i) in out.iter_mut().zip(working) {
-                    *o = s.constraints[i];
+                    *o = s.cache.constraints[i];
                 }
             } else {
                 out.fill(1e10);
@@ -242,31 +262,33 @@ impl NloptSolver {
             if let Some(g) = grad {
                 if ok {
                     for (row, &i) in g.chunks_mut(n).zip(working) {
-                        row.copy_from_slice(&s.jacobian[i * n..(i + 1) * n]);
+                        row.copy_from_slice(&s.cache.jacobian[i * n..(i + 1) * n]);
                     }
                 } else {
                     g.fill(0.0);
                 }
             }
         };
-        let mut opt = nlopt::Nlopt::new(algorithm(method), n, objective, nlopt::Target::Minimize, &shared);
+        let mut opt = nlopt::Nlopt::new(algorithm(setup.method), n, objective, nlopt::Target::Minimize, &shared);
         let mut x = x0.to_vec();
         for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
             *v = v.clamp(*lo, *hi);
         }
-        let initial_objective = {
+        let (initial_objective, start_value) = {
             let mut s = shared.borrow_mut();
-            s.scale = scale.unwrap_or(1.0);
-            s.at(&x, false).unwrap_or(f64::NAN)
+            s.scale = setup.scale.unwrap_or(1.0);
+            let f = s.at(&x, false);
+            let feasible = s.cache.cached_is_feasible();
+            (f.unwrap_or(f64::NAN), f.filter(|_| feasible).map(|f| (f, s.cache.largest_constraint())))
         };
         // setting options only fails on invalid arguments, which validated settings exclude
         let _ = opt.set_lower_bounds(&lower);
         let _ = opt.set_upper_bounds(&upper);
         let _ = opt.set_ftol_rel(self.settings.ftol_rel);
         let _ = opt.set_xtol_rel(self.settings.xtol_rel);
-        let _ = opt.set_maxeval(self.settings.evaluation_limit().min(u32::MAX as usize) as u32);
-        let _ = opt.set_maxtime(self.settings.max_seconds);
-        if matches!(method, Algorithm::Auglag) {
+        let _ = opt.set_maxeval(max_evaluations.min(u32::MAX as usize) as u32);
+        let _ = opt.set_maxtime(max_seconds);
+        if matches!(setup.method, Algorithm::Auglag) {
             let local = nlopt::Nlopt::new(
                 nlopt::Algorithm::Slsqp,
                 n,
@@ -280,11 +302,14 @@ impl NloptSolver {
         let added = opt.add_inequality_mconstraint(mw, constraint, &shared, &tolerances);
         let result = if added.is_ok() { opt.optimize(&mut x) } else { Err((nlopt::FailState::InvalidArgs, 0.0)) };
         drop(opt);
-        let mut s = shared.into_inner();
-        // the solver's final point, if feasible and better, else the best feasible point seen
-        let final_feasible = s.at(&x, false).is_some() && s.constraints.iter().all(|&c| c <= s.tolerance);
-        let end_constraints = if s.cached.is_some() { s.constraints.clone() } else { Vec::new() };
-        let (status, x, objective, max_violation) = match (result, s.best.take()) {
+        let Run { nlp, mut cache, .. } = shared.into_inner();
+        // the solver's final point, if feasible and better, else the best feasible point seen;
+        // evaluated only within the budget (NLopt's last point is usually the cached one)
+        let within = cache.evaluations < max_evaluations;
+        let final_feasible =
+            (within && cache.at(nlp, &x, false).is_some() || cache.cached.is_some()) && cache.cached_is_feasible();
+        let end_constraints = if cache.cached.is_some() { cache.constraints.clone() } else { Vec::new() };
+        let (status, x, objective, max_violation) = match (result, cache.best.take()) {
             (Ok((state, _)), Some((bx, bf, bv))) => {
                 let status = match state {
                     nlopt::SuccessState::MaxEvalReached => Status::IterationLimit,
@@ -299,21 +324,47 @@ impl NloptSolver {
                 (Status::Converged, bx, bf, bv)
             }
             (Err(_), Some((bx, bf, bv))) => (Status::NumericalFailure, bx, bf, bv),
+            // points were evaluated but none was feasible; or none could be evaluated at all,
+            // which is numerical trouble (a non-finite Gramian), not infeasibility
             (_, None) => {
-                let f = s.cached.unwrap_or(f64::NAN);
-                let v = s.constraints.iter().fold(0.0f64, |a, &c| a.max(c));
-                (Status::Infeasible, x, f, v)
+                let f = cache.cached.unwrap_or(f64::NAN);
+                match cache.evaluated {
+                    true => (Status::Infeasible, x, f, cache.largest_constraint()),
+                    false => (Status::NumericalFailure, x, f, f64::NAN),
+                }
             }
         };
+        let charged = cache.evaluations.max(cache.requests);
         let outcome = SolveOutcome {
             status,
             x,
             objective,
             max_violation,
-            evaluations: s.evaluations,
+            evaluations: cache.evaluations,
             seconds: start.elapsed().as_secs_f64(),
-            message: s.message,
+            message: cache.message,
         };
-        Attempt { outcome, initial_objective, end_constraints }
+        Attempt { outcome, initial_objective, start: start_value, end_constraints, skipped: false, charged }
+    }
+}
+
+/// A run the budget leaves no room for: the point as it is.
+fn skipped(x: &[f64], limit: Status) -> Attempt {
+    let outcome = SolveOutcome {
+        status: limit,
+        x: x.to_vec(),
+        objective: f64::NAN,
+        max_violation: f64::NAN,
+        evaluations: 0,
+        seconds: 0.0,
+        message: None,
+    };
+    Attempt {
+        outcome,
+        initial_objective: f64::NAN,
+        start: None,
+        end_constraints: Vec::new(),
+        skipped: true,
+        charged: 0,
     }
 }

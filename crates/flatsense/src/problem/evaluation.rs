@@ -10,15 +10,32 @@ use crate::timing::TimingLaw;
 use crate::trajectory::Trajectory;
 use std::collections::BTreeMap;
 
-/// One method's Gramian and its spectrum.
+/// One method's Gramian and its spectrum, or why they could not be computed along the path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MethodEvaluation {
-    /// `G_c(-inf, t_f)` of `q`, row-major
+    /// `G_c(-inf, t_f)` of `q`, row-major (empty when `error` is set)
     pub gramian: Vec<Vec<f64>>,
-    /// `lambda_min(G)`
+    /// `lambda_min(G)` (NaN when `error` is set)
     pub lambda_min: f64,
-    /// `||G||_mu`
+    /// `||G||_mu` (NaN when `error` is set)
     pub mu_norm: f64,
+    /// why the Gramian or its spectrum could not be computed (a path that does not start at
+    /// `q0`, a path through a marker, a Gramian that is not positive definite)
+    pub error: Option<String>,
+}
+
+impl MethodEvaluation {
+    /// `g`'s entries and spectrum, or the error.
+    fn of<const N: usize>(g: Result<nalgebra::SMatrix<f64, N, N>, Error>, mu: f64) -> Self {
+        let spectrum = g.and_then(|g| Ok((g, spectrum(&g, mu)?)));
+        match spectrum {
+            Ok((g, s)) => {
+                let gramian = (0..N).map(|i| (0..N).map(|j| g[(i, j)]).collect()).collect();
+                Self { gramian, lambda_min: s.lambda_min, mu_norm: s.mu_norm, error: None }
+            }
+            Err(e) => Self { gramian: Vec::new(), lambda_min: f64::NAN, mu_norm: f64::NAN, error: Some(e.to_string()) },
+        }
+    }
 }
 
 /// Everything `flatsense evaluate` reports about a path.
@@ -45,7 +62,9 @@ pub struct Evaluation {
 
 impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
     /// Evaluates every method's Gramian and the constraints along the path with control points
-    /// `points` (letter Problem 1 at a given point).
+    /// `points` (letter Problem 1 at a given point). `Err` only when the path cannot be sampled
+    /// (control points that do not fit, a flatness singularity); a Gramian that cannot be computed
+    /// along it is reported as its method's error, beside the constraints.
     pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
         let points = self.control_points(points)?;
         let mut sampler = self.sampler();
@@ -53,10 +72,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
         sampler.sample(&self.model, &points, &mut traj)?;
         let mut methods = BTreeMap::new();
         for method in Method::ALL {
-            let g = self.gramian(method, &traj)?;
-            let s = spectrum(&g, self.mu)?;
-            let gramian = (0..N).map(|i| (0..N).map(|j| g[(i, j)]).collect()).collect();
-            methods.insert(method, MethodEvaluation { gramian, lambda_min: s.lambda_min, mu_norm: s.mu_norm });
+            methods.insert(method, MethodEvaluation::of(self.gramian(method, &traj).map_err(Error::from), self.mu));
         }
         let mut g = Vec::new();
         self.constraints(&traj, &mut g);

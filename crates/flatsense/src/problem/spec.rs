@@ -50,7 +50,8 @@ pub struct SolverConfig {
     pub ftol_rel: f64,
     /// Relative tolerance on the control points (no unit), default 1e-4.
     pub xtol_rel: f64,
-    /// Most objective evaluations of one solve (count), default 300; read it with
+    /// Most objective evaluations of one solve, every screening round and fallback run together
+    /// (count), default 1000; read it with
     /// [`SolverConfig::evaluation_limit`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_evaluations: Option<usize>,
@@ -58,7 +59,7 @@ pub struct SolverConfig {
     /// accepted as an alias; giving both is an error.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_iterations: Option<usize>,
-    /// Wall-time limit of one optimisation (s), default 10.
+    /// Wall-time limit of one solve, every round and run together (s), default 10.
     pub max_seconds: f64,
     /// Tolerance on each constraint (unit of the constrained quantity), default 1e-7: NLopt counts
     /// a point feasible within it (and tests convergence only at feasible points).
@@ -75,7 +76,7 @@ pub struct SolverConfig {
 }
 
 /// Default of `solver.max_evaluations` (count).
-pub const DEFAULT_MAX_EVALUATIONS: usize = 300;
+pub const DEFAULT_MAX_EVALUATIONS: usize = 1000;
 
 impl SolverConfig {
     /// The limit on objective evaluations: `max_evaluations`, else its alias `max_iterations`,

@@ -185,6 +185,7 @@ impl RobotConfig {
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
     /// Marker positions `(x, y)` (m); their count is the output dimension p.
+    #[serde(deserialize_with = "super::pairs::markers")]
     pub markers: Vec<[f64; 2]>,
     /// Range noise covariance R (m^2), p x p.
     pub noise_covariance: Covariance,
@@ -236,8 +237,10 @@ pub struct EstimationConfig {
 #[serde(deny_unknown_fields)]
 pub struct BoundsConfig {
     /// `[lower, upper]` per state component name (SI unit of the component), e.g. `x = [0, 15]`.
+    #[serde(deserialize_with = "super::pairs::state_bounds")]
     pub state: BTreeMap<String, [f64; 2]>,
     /// `[lower, upper]` per input component name (SI unit of the component), e.g. `v = [0, 4]`.
+    #[serde(deserialize_with = "super::pairs::input_bounds")]
     pub input: BTreeMap<String, [f64; 2]>,
     /// Distance kept from the flatness singularity: v_min (m/s, unicycle) or f_min (N, quadrotor).
     pub singularity_margin: f64,

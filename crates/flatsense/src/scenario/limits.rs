@@ -20,6 +20,17 @@ pub const MAX_RUNS: usize = 100_000;
 /// (`/usr/bin/time -f %M`); rounded up. So 100 000 paths (7.6 GiB) fit the fallback budget.
 pub const BYTES_PER_PATH: u64 = 80 * 1024;
 
+/// Most markers a range sensor may have: its noise covariance and whitening are dense `p x p`
+/// matrices factored when the problem is built (`p^3 / 3` operations: ~0.3 s at 1000, minutes at
+/// 5000).
+pub const MAX_MARKERS: usize = 1000;
+
+/// Estimated memory one planner (a solve's evaluator, its dual-number passes and the solver's
+/// Jacobian) costs per step of the horizon, in bytes. Measured: the peak resident memory of
+/// `flatsense plan` on the quadrotor (the larger robot) grew by about 9 KB per step from 100 to
+/// 4000 steps (`/usr/bin/time -f %M`); rounded up.
+pub const BYTES_PER_STEP: u64 = 12 * 1024;
+
 /// Memory assumed available when `/proc/meminfo` cannot be read (8 GiB).
 pub const FALLBACK_MEMORY_BUDGET: u64 = 8 * 1024 * 1024 * 1024;
 
@@ -87,6 +98,23 @@ fn check_memory(paths: usize, field_paths: &str, budget: u64) -> Result<(), Scen
     Err(ScenarioError::Invalid { field: field_paths.to_owned(), message })
 }
 
+/// Checks `workers` planners of a horizon of `steps` steps against the machine's memory
+/// ([`BYTES_PER_STEP`] per step and planner); `field` names what sets the size in the error.
+pub fn check_plan_memory(steps: usize, workers: usize, field: &str) -> Result<(), ScenarioError> {
+    let estimate = (steps as u64).saturating_mul(BYTES_PER_STEP).saturating_mul(workers as u64);
+    let budget = memory_budget();
+    if estimate < budget {
+        return Ok(());
+    }
+    let message = format!(
+        "gives {workers} planner(s) of {steps} steps an estimated {} MiB ({BYTES_PER_STEP} bytes per step), more \
+         than the {} MiB of memory available",
+        estimate / (1024 * 1024),
+        budget / (1024 * 1024)
+    );
+    Err(ScenarioError::Invalid { field: field.to_owned(), message })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,6 +143,14 @@ mod tests {
     #[test]
     fn a_hundred_thousand_paths_fit_the_fallback_budget() {
         assert!(check_memory(100_000, "--paths", FALLBACK_MEMORY_BUDGET).is_ok());
+    }
+
+    #[test]
+    fn planner_memory_grows_with_the_steps_and_the_workers() {
+        assert!(check_plan_memory(100, 2, "horizon.step").is_ok());
+        let error = check_plan_memory(usize::MAX / 2, 1, "horizon.step").unwrap_err();
+        assert_eq!(error.field(), Some("horizon.step"));
+        assert!(error.to_string().contains("bytes per step), more than the"), "{error}");
     }
 
     #[test]

@@ -23,6 +23,7 @@ mod checks;
 mod config;
 mod input;
 mod limits;
+mod pairs;
 mod validate;
 
 pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};
@@ -32,8 +33,8 @@ pub use config::{
 };
 pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
 pub use limits::{
-    BYTES_PER_PATH, FALLBACK_MEMORY_BUDGET, MAX_PATHS, MAX_RUNS, check_experiment_size, experiment_memory_estimate,
-    memory_budget,
+    BYTES_PER_PATH, BYTES_PER_STEP, FALLBACK_MEMORY_BUDGET, MAX_MARKERS, MAX_PATHS, MAX_RUNS, check_experiment_size,
+    check_plan_memory, experiment_memory_estimate, memory_budget,
 };
 pub use validate::MARKER_TOLERANCE;
 

@@ -5,7 +5,7 @@ use super::checks::{
     Check, at_least_one, check_box, check_covariance, dimension, distance, finite, finite_all, finite_covariance,
     invalid, point, positive,
 };
-use super::{METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
+use super::{MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
 use crate::timing::TimingLaw;
 
 /// Distance (m) under which a point lies on a marker, where the range Jacobian is undefined
@@ -96,6 +96,10 @@ impl Scenario {
         let markers = &self.sensor.markers;
         if markers.is_empty() {
             return Err(invalid("sensor.markers", "is empty: at least one marker is needed"));
+        }
+        if markers.len() > MAX_MARKERS {
+            let message = format!("has {} markers, more than the {MAX_MARKERS} supported", markers.len());
+            return Err(invalid("sensor.markers", message));
         }
         for (j, &later) in markers.iter().enumerate() {
             for (i, &earlier) in markers.iter().enumerate().take(j) {
@@ -280,7 +284,7 @@ impl Scenario {
             );
             return Err(invalid("horizon.step", message));
         }
-        Ok(())
+        super::check_plan_memory(ratio.round() as usize, 1, "horizon.step")
     }
 
     /// Objective, solver and random-path settings are positive.

@@ -254,3 +254,22 @@ fn the_shipped_example_plans_are_the_test_paths() {
         assert!(evaluation.feasible, "{name}: {} ({:e})", evaluation.worst_constraint, evaluation.max_violation);
     }
 }
+
+/// A plan that does not start at `q0` (here: heading along +y instead of -x) is evaluated, not
+/// refused: the mismatch is its largest violation, and a Gramian that cannot be computed along it
+/// is named by its method.
+#[test]
+fn a_plan_off_the_start_reports_the_mismatch_as_its_violation() {
+    let problem = flatsense::AnyProblem::from_scenario(&flatsense::Scenario::load("unicycle").unwrap()).unwrap();
+    let mut path: Vec<Vec<f64>> = crate::common::UNICYCLE_PATH.iter().map(|p| p.to_vec()).collect();
+    path[1] = vec![14.0, 2.5];
+    let e = problem.evaluate(&path).expect("a path that samples is evaluated");
+    assert!(!e.feasible && e.max_violation > 1.0, "heading off by pi/2: {}", e.max_violation);
+    assert_eq!(e.worst_constraint, "initial state differs from estimation.initial_state");
+    for (method, m) in &e.methods {
+        match &m.error {
+            Some(error) => assert!(m.gramian.is_empty() && m.lambda_min.is_nan() && !error.is_empty(), "{method}"),
+            None => assert!(m.lambda_min.is_finite() && m.lambda_min > 0.0, "{method}: {}", m.lambda_min),
+        }
+    }
+}

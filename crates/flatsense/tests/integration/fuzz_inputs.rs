@@ -180,6 +180,11 @@ fn apply(text: &str, edit: &Edit) -> String {
 /// Fails the case unless every number of an `Ok` evaluation is finite and consistent.
 pub(crate) fn check_evaluation(e: &Evaluation) -> Result<(), TestCaseError> {
     for (method, m) in &e.methods {
+        if let Some(error) = &m.error {
+            // a Gramian that cannot be computed is named, never a number
+            prop_assert!(m.gramian.is_empty() && !error.is_empty(), "{method}: {error} beside a Gramian");
+            continue;
+        }
         prop_assert!(m.gramian.iter().flatten().all(|x| x.is_finite()), "{method}: non-finite Gramian");
         prop_assert!(m.lambda_min.is_finite() && m.lambda_min > 0.0, "{method}: lambda_min {}", m.lambda_min);
         prop_assert!(m.mu_norm.is_finite() && m.mu_norm >= 0.0, "{method}: mu_norm {}", m.mu_norm);

@@ -16,4 +16,5 @@ mod planner;
 mod reproducibility;
 mod scenario_errors;
 mod scenario_format;
+mod solve_limits;
 mod spline_derivatives;

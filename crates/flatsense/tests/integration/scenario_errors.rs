@@ -167,6 +167,26 @@ fn a_sensor_without_markers_is_rejected() {
 }
 
 #[test]
+fn arrays_of_the_wrong_length_name_the_field_too_long_as_well_as_too_short() {
+    let markers = matrix(&[&[0.0, 0.0, 1.0], &[0.0, 5.0]]);
+    assert_rejected(&with(unicycle(), "sensor.markers", markers), &["sensor.markers[0] has 3 entries, expected 2"]);
+    let markers = matrix(&[&[0.0, 0.0], &[5.0]]);
+    assert_rejected(&with(unicycle(), "sensor.markers", markers), &["sensor.markers[1] has 1 entry, expected 2"]);
+    let long = with(unicycle(), "bounds.state.x", floats(&[0.0, 15.0, -99.0]));
+    assert_rejected(&long, &["bounds.state.x has 3 entries, expected 2: [lower, upper]"]);
+    let short = with(quadrotor(), "bounds.input.torque", floats(&[-1.0]));
+    assert_rejected(&short, &["bounds.input.torque has 1 entry, expected 2: [lower, upper]"]);
+}
+
+#[test]
+fn a_noise_covariance_whose_information_overflows_is_rejected() {
+    let text = with(unicycle(), "sensor.noise_covariance", diagonal(&[1e-308, 0.1]));
+    let scenario = Scenario::from_toml_str(&text).expect("positive definite");
+    let error = flatsense::AnyProblem::from_scenario(&scenario).expect_err("(R dT)^-1 overflows");
+    assert!(error.to_string().contains("sensor.noise_covariance is too small"), "{error}");
+}
+
+#[test]
 fn duplicate_markers_name_both_indices() {
     let markers = matrix(&[&[0.0, 0.0], &[0.0, 5.0], &[0.0, 0.0]]);
     let text = with(unicycle(), "sensor.markers", markers);

@@ -44,7 +44,7 @@ fn omitted_tables_take_their_defaults_and_are_written_out_resolved() {
     }
     let minimal = Scenario::from_toml_str(&text).expect("the defaulted tables are optional");
     assert_eq!(minimal.solver.algorithm, Algorithm::Slsqp);
-    assert_eq!(minimal.solver.evaluation_limit(), 300);
+    assert_eq!(minimal.solver.evaluation_limit(), 1000);
     assert_eq!(minimal.solver.constraint_rows, ConstraintRows::Screened);
     assert_eq!(minimal.solver.block_samples, 5);
     assert_eq!(minimal.solver.state_block_samples, None);

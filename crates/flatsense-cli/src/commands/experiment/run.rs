@@ -25,6 +25,9 @@ pub fn run(args: Args) -> Result<()> {
     let (s, problem) = load(&args.scenario)?;
     let settings = settings(&s, &args)?;
     let threads = threads(&args)?;
+    // each worker thread holds one planner's work memory
+    let field = if args.threads.is_some() { "--threads" } else { "horizon.step" };
+    flatsense::scenario::check_plan_memory(s.steps(), threads.min(settings.paths), field)?;
     let (dir, create_parent) = match &args.out {
         Some(dir) => (dir.clone(), false),
         None => (default_folder(&s, settings.seed), true),
