@@ -97,7 +97,7 @@ impl NlpSolver for NloptSolver {
         }
         let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));
         if let Some((f, violation)) = floor
-            && !(best.objective >= f)
+            && (best.objective < f || best.objective.is_nan())
         {
             // never below the feasible start (a run that could not evaluate its start)
             best.x = x0;
