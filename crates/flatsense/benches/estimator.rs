@@ -16,8 +16,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
-/// Letter Case A and Case B.
-const CASES: [&str; 2] = ["unicycle", "quadrotor"];
+/// Every shipped scenario: the letter's Case A and Case B, the car, the bearing and position sensors.
+const CASES: [&str; 5] = ["unicycle", "quadrotor", "car", "unicycle-bearing", "quadrotor-position"];
 
 fn estimator(c: &mut Criterion) {
     for name in CASES {
@@ -29,7 +29,7 @@ fn estimator(c: &mut Criterion) {
             let mut traj = Trajectory::new();
             p.sampler().sample(&p.model, &points, &mut traj).expect("sampling");
             let truth = execute(&p.model, &traj);
-            let z = measurements(&p.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7)).expect("R is SPD");
+            let z = measurements(&p.model, &p.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7));
             // the filters start on the truth: the bench times the filter, not its divergence
             let q_hat0 = truth[0];
             let info = &p.info;

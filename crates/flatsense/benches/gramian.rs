@@ -13,8 +13,8 @@ use flatsense::trajectory::Trajectory;
 use flatsense::with_problem;
 use std::hint::black_box;
 
-/// Letter Case A and Case B.
-const CASES: [&str; 2] = ["unicycle", "quadrotor"];
+/// Every shipped scenario: the letter's Case A and Case B, the car, the bearing and position sensors.
+const CASES: [&str; 5] = ["unicycle", "quadrotor", "car", "unicycle-bearing", "quadrotor-position"];
 
 /// The path every bench runs on: the first seeded random feasible start.
 const START: InitialGuess<'static> = InitialGuess::Random { seed: 1, index: 0 };

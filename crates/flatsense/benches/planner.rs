@@ -16,8 +16,8 @@ use flatsense::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::error::Error;
 
-/// Letter Case A and Case B.
-const CASES: [&str; 2] = ["unicycle", "quadrotor"];
+/// Every shipped scenario: the letter's Case A and Case B, the car, the bearing and position sensors.
+const CASES: [&str; 5] = ["unicycle", "quadrotor", "car", "unicycle-bearing", "quadrotor-position"];
 
 /// Master seed of the random starts.
 const SEED: u64 = 1;

@@ -4,7 +4,7 @@
 use crate::error::Error;
 use crate::experiment::{ExperimentSettings, PathResult, run_path};
 use crate::gramian::Method;
-use crate::model::{PlanarQuadrotor, Unicycle};
+use crate::model::{Car, PlanarQuadrotor, Unicycle};
 use crate::plan::{InitialGuess, PlanOutcome};
 use crate::problem::{Evaluation, Problem};
 use crate::scenario::{RobotConfig, Scenario};
@@ -18,6 +18,8 @@ pub enum AnyProblem {
     Unicycle(Problem<Unicycle, 3, 2, 4>),
     /// letter Case B
     PlanarQuadrotor(Problem<PlanarQuadrotor, 6, 2, 8>),
+    /// the kinematic car
+    Car(Problem<Car, 4, 2, 6>),
 }
 
 /// Runs `$body` with `$p` bound to the concrete [`Problem`] of an [`AnyProblem`], so that generic
@@ -28,6 +30,7 @@ macro_rules! with_problem {
         match $any {
             $crate::AnyProblem::Unicycle($p) => $body,
             $crate::AnyProblem::PlanarQuadrotor($p) => $body,
+            $crate::AnyProblem::Car($p) => $body,
         }
     };
 }
@@ -36,12 +39,13 @@ impl AnyProblem {
     /// Builds Problem 1 from a validated scenario (the robot its `[robot]` table names, through
     /// [`Problem::new`]).
     pub fn from_scenario(scenario: &Scenario) -> Result<Self, Error> {
-        let (sensor, spec) = (scenario.range_sensor()?, scenario.problem_spec());
+        let (sensor, spec) = (scenario.sensor()?, scenario.problem_spec());
         Ok(match scenario.robot {
             RobotConfig::Unicycle => AnyProblem::Unicycle(Problem::new(Unicycle, sensor, spec)?),
             RobotConfig::PlanarQuadrotor { mass, inertia, gravity } => {
                 AnyProblem::PlanarQuadrotor(Problem::new(PlanarQuadrotor { mass, inertia, gravity }, sensor, spec)?)
             }
+            RobotConfig::Car { wheelbase } => AnyProblem::Car(Problem::new(Car { wheelbase }, sensor, spec)?),
         })
     }
 

@@ -11,6 +11,9 @@ pub enum Error {
     /// The spline basis.
     #[error(transparent)]
     Spline(#[from] crate::spline::SplineError),
+    /// A model whose declaration disagrees with its maps.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
     /// The sensor.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),

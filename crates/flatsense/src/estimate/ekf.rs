@@ -2,10 +2,10 @@
 //! nonlinear model `q' = f(q, u)`, with the RK4 step as prediction, the exact Jacobian of that
 //! step for the covariance, no process noise, and a Joseph-form range update.
 
-use super::kalman::{RangeScratch, joseph_update, range_innovation};
+use super::kalman::{UpdateScratch, innovation, joseph_update};
 use super::{EstimateError, Estimator, EstimatorKind};
 use crate::model::{FlatSystem, rk4_step};
-use crate::sensor::RangeSensor;
+use crate::sensor::{Sensed, Sensor};
 use nalgebra::{DVector, SMatrix, SVector};
 use num_dual::{DualSVec64, jacobian};
 
@@ -15,13 +15,13 @@ pub struct Ekf<const N: usize> {
     q_hat: SVector<f64, N>,
     covariance: SMatrix<f64, N, N>,
     step: usize,
-    scratch: RangeScratch,
+    scratch: UpdateScratch,
 }
 
 impl<const N: usize> Ekf<N> {
     /// A filter at `t0` with estimate `q_hat0` and covariance `P0` (squared state units).
     pub fn new(q_hat0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Self {
-        Self { q_hat: q_hat0, covariance: p0, step: 0, scratch: RangeScratch::default() }
+        Self { q_hat: q_hat0, covariance: p0, step: 0, scratch: UpdateScratch::default() }
     }
 
     /// Prediction over one step of `dt` seconds with the physical inputs `u0`, `u_mid`, `u1` at
@@ -47,17 +47,29 @@ impl<const N: usize> Ekf<N> {
         self.check()
     }
 
-    /// Update with the ranges `z` (m) measured now: `H = dh/dq` at `q_hat` (range gradients by
-    /// automatic differentiation), Joseph form with the sensor's per-sample covariance `R`.
-    pub fn update(&mut self, sensor: &RangeSensor, z: &DVector<f64>) -> Result<(), EstimateError> {
+    /// Update with the measurements `z` taken now: `H = dh/dq` at `q_hat` (the sensor's gradients
+    /// over the pose, placed at the state components the model declares), Joseph form with the
+    /// sensor's per-sample covariance `R`.
+    pub fn update<M, S, const K: usize, const NE: usize>(
+        &mut self,
+        model: &M,
+        sensor: &S,
+        z: &DVector<f64>,
+    ) -> Result<(), EstimateError>
+    where
+        M: FlatSystem<N, K, NE>,
+        S: Sensor,
+    {
         let (filter, step) = (EstimatorKind::Ekf, self.step);
-        let p = SVector::from([self.q_hat[0], self.q_hat[1]]);
-        range_innovation(sensor, z, &p, filter, step, &mut self.scratch)?;
-        let RangeScratch { rows, innovation } = &self.scratch;
-        // H = [H_p 0]
-        let position = SMatrix::<f64, 2, N>::from_fn(|i, j| if i == j { 1.0 } else { 0.0 });
-        joseph_update(&mut self.q_hat, &mut self.covariance, rows, &position, innovation, sensor.whitening())
-            .ok_or(EstimateError::SingularInnovation { filter, step })?;
+        innovation(sensor, z, &model.pose_of_state(&self.q_hat), filter, step, &mut self.scratch)?;
+        let UpdateScratch { rows, innovation } = &self.scratch;
+        // H = H_pose M, M the rows of the identity at the sensed components
+        let (x, p, noise) = (&mut self.q_hat, &mut self.covariance, sensor.noise());
+        match Sensed::of(model, sensor) {
+            Sensed::Position(c) => joseph_update(x, p, rows, &Sensed::selection::<2, N>(&c), innovation, noise),
+            Sensed::Pose(c) => joseph_update(x, p, rows, &Sensed::selection::<3, N>(&c), innovation, noise),
+        }
+        .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.check()
     }
 
@@ -115,6 +127,7 @@ mod tests {
     use crate::model::{PlanarQuadrotor, Unicycle};
     use crate::problem::Problem;
     use crate::scenario::Scenario;
+    use crate::sensor::{NoiseCovariance, RangeSensor};
     use crate::trajectory::Trajectory;
     use approx::assert_relative_eq;
     use nalgebra::DMatrix;
@@ -181,12 +194,12 @@ mod tests {
         let truth = execute(&problem.model, &traj);
         // noise-free ranges and an exact start: the EKF linearises along the true path
         let z: Vec<_> =
-            truth.iter().skip(1).map(|q| problem.info.sensor.measure(&SVector::from([q[0], q[1]]))).collect();
+            truth.iter().skip(1).map(|q| problem.info.sensor.measure(&problem.model.pose_of_state(q))).collect();
         let info = &problem.info;
         let setup = FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior)
             .expect("SPD priors");
         let ekf = run_ekf(&setup, &traj, &z, &truth[0]).expect("the filter runs");
-        let r_inv = problem.info.sensor.covariance().clone().try_inverse().expect("R is regular");
+        let r_inv = problem.info.sensor.noise().covariance().to_matrix().try_inverse().expect("R is regular");
         let mut y = problem.info.prior;
         for i in 0..traj.horizon.steps {
             let u = [&traj.input[2 * i], &traj.input[2 * i + 1], &traj.input[2 * i + 2]];
@@ -212,15 +225,15 @@ mod tests {
     fn with_tiny_noise_and_an_exact_start_the_ekf_stays_on_the_truth() {
         let (mut problem, traj) = unicycle_example();
         let markers = problem.info.sensor.markers().to_vec();
-        let r = DMatrix::<f64>::identity(2, 2) * 1e-14;
-        problem.info.sensor = RangeSensor::new(markers, r, traj.horizon.step).expect("valid sensor");
+        let r = NoiseCovariance::Diagonal(vec![1e-14; 2]);
+        problem.info.sensor = RangeSensor::new(markers, r, traj.horizon.step).expect("valid sensor").into();
         let truth = execute(&problem.model, &traj);
-        let z = measurements(&problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7)).expect("R is SPD");
+        let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(7));
         let mut ekf = Ekf::new(truth[0], problem.info.prior.try_inverse().unwrap());
         for (i, z) in z.iter().enumerate() {
             let u = &traj.input;
             ekf.predict(&problem.model, &u[2 * i], &u[2 * i + 1], &u[2 * i + 2], traj.horizon.step).unwrap();
-            ekf.update(&problem.info.sensor, z).unwrap();
+            ekf.update(&problem.model, &problem.info.sensor, z).unwrap();
             let e = state_error(&problem.model, &truth[i + 1], &ekf.q_hat());
             assert!(e.norm() < 1e-5, "error {e} at step {}", i + 1);
         }
@@ -236,7 +249,7 @@ mod tests {
         // an estimate on a marker
         let mut ekf = Ekf::new(SVector::from([0.0, 5.0, 0.0]), SMatrix::identity());
         assert_eq!(
-            ekf.update(sensor, &DVector::from_vec(vec![5.0, 0.0])),
+            ekf.update(&Unicycle, sensor, &DVector::from_vec(vec![5.0, 0.0])),
             Err(EstimateError::ThroughMarker { filter: EstimatorKind::Ekf, step: 0 })
         );
         // a NaN in the covariance
@@ -251,10 +264,13 @@ mod tests {
         // an innovation covariance that is not positive definite
         let mut ekf = Ekf::new(SVector::from([5.0, 5.0, 0.0]), -SMatrix::<f64, 3, 3>::identity());
         assert_eq!(
-            ekf.update(sensor, &DVector::from_vec(vec![7.0, 5.0])),
+            ekf.update(&Unicycle, sensor, &DVector::from_vec(vec![7.0, 5.0])),
             Err(EstimateError::SingularInnovation { filter: EstimatorKind::Ekf, step: 0 })
         );
         // a measurement of the wrong size
-        assert!(matches!(ekf.update(sensor, &DVector::zeros(3)), Err(EstimateError::Dimension { found: 3, .. })));
+        assert!(matches!(
+            ekf.update(&Unicycle, sensor, &DVector::zeros(3)),
+            Err(EstimateError::Dimension { found: 3, .. })
+        ));
     }
 }

@@ -8,16 +8,17 @@
 //!   state, so the mean follows the extended dynamics exactly up to the integrator); the
 //!   covariance by the transition matrix of (8), `Phi = exp(A_b dT)` in closed form, i.e. as if
 //!   `v` were exogenous: the dependence of `v_hat` on `eta` is not linearised.
-//! - Update: `H_eta = H_q J_eta` (leading `n` rows of `J_eta = d q_e / d eta`), Joseph form.
+//! - Update: `H_eta = H_pose J_pose` (the sensed components' rows of `J_eta = d q_e / d eta`),
+//!   Joseph form.
 //! - Output: `q_hat` = leading `n` components of `F_eta^-1(eta_hat)`, and its covariance by the
 //!   letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T` (leading `n x n` block), exact only for a
 //!   linear `F_eta`.
 
-use super::kalman::{RangeScratch, joseph_update, range_innovation};
+use super::kalman::{UpdateScratch, innovation, joseph_update};
 use super::{EstimateError, Estimator, EstimatorKind};
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
-use crate::sensor::RangeSensor;
+use crate::sensor::{Sensed, Sensor};
 use nalgebra::{DVector, SMatrix, SVector};
 
 /// Singularity margins at or below this value count as singular (as when sampling a trajectory).
@@ -32,7 +33,7 @@ pub struct FlatEkf<const N: usize, const K: usize, const NE: usize> {
     qe_hat: SVector<f64, NE>,
     j_eta: SMatrix<f64, NE, NE>,
     step: usize,
-    scratch: RangeScratch,
+    scratch: UpdateScratch,
 }
 
 impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
@@ -53,7 +54,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
             qe_hat: SVector::zeros(),
             j_eta: SMatrix::zeros(),
             step: 0,
-            scratch: RangeScratch::default(),
+            scratch: UpdateScratch::default(),
         };
         filter.refresh(model)?;
         Ok(filter)
@@ -108,20 +109,30 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         self.refresh(model)
     }
 
-    /// Update with the ranges `z` (m) measured now: `z = h(F_eta^-1(eta))`, `H_eta = H_q J_eta`
-    /// at `eta_hat`, Joseph form with the sensor's per-sample covariance `R`.
-    pub fn update<M>(&mut self, model: &M, sensor: &RangeSensor, z: &DVector<f64>) -> Result<(), EstimateError>
+    /// Update with the measurements `z` taken now: `z = h(pose(F_eta^-1(eta)))`,
+    /// `H_eta = H_pose J_pose` with `J_pose` the sensed components' rows of `J_eta` at `eta_hat`,
+    /// Joseph form with the sensor's per-sample covariance `R`.
+    pub fn update<M, S>(&mut self, model: &M, sensor: &S, z: &DVector<f64>) -> Result<(), EstimateError>
     where
         M: FlatSystem<N, K, NE>,
+        S: Sensor,
     {
         let (filter, step) = (EstimatorKind::FlatEkf, self.step);
-        let p = SVector::from([self.qe_hat[0], self.qe_hat[1]]);
-        range_innovation(sensor, z, &p, filter, step, &mut self.scratch)?;
-        let RangeScratch { rows, innovation } = &self.scratch;
-        // H_eta = H_q J_eta, where H_q = [H_p 0] only sees the position rows of J_eta
-        let position = self.j_eta.fixed_rows::<2>(0).into_owned();
-        joseph_update(&mut self.eta_hat, &mut self.p_eta, rows, &position, innovation, sensor.whitening())
-            .ok_or(EstimateError::SingularInnovation { filter, step })?;
+        let q_hat = SVector::<f64, N>::from_fn(|i, _| self.qe_hat[i]);
+        innovation(sensor, z, &model.pose_of_state(&q_hat), filter, step, &mut self.scratch)?;
+        let UpdateScratch { rows, innovation } = &self.scratch;
+        let (x, p, noise, j_eta) = (&mut self.eta_hat, &mut self.p_eta, sensor.noise(), &self.j_eta);
+        match Sensed::of(model, sensor) {
+            Sensed::Position(c) => {
+                let map = SMatrix::<f64, 2, NE>::from_fn(|i, j| j_eta[(c[i], j)]);
+                joseph_update(x, p, rows, &map, innovation, noise)
+            }
+            Sensed::Pose(c) => {
+                let map = SMatrix::<f64, 3, NE>::from_fn(|i, j| j_eta[(c[i], j)]);
+                joseph_update(x, p, rows, &map, innovation, noise)
+            }
+        }
+        .ok_or(EstimateError::SingularInnovation { filter, step })?;
         self.refresh(model)
     }
 
@@ -202,6 +213,7 @@ impl<const N: usize, const K: usize, const NE: usize> Estimator<N> for FlatEkf<N
 mod tests {
     use super::*;
     use crate::model::{PlanarQuadrotor, Unicycle};
+    use crate::sensor::{NoiseCovariance, RangeSensor};
     use approx::assert_relative_eq;
     use nalgebra::DMatrix;
 
@@ -255,14 +267,15 @@ mod tests {
     #[test]
     fn update_is_the_kalman_update_with_h_eta_by_finite_differences() {
         let (model, qe, p) = quadrotor_start();
-        let sensor = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], DMatrix::identity(2, 2) * 0.1, 0.1).unwrap();
+        let sensor =
+            RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], NoiseCovariance::Diagonal(vec![0.1; 2]), 0.1).unwrap();
         let mut filter = FlatEkf::<6, 2, 8>::new(&model, &qe, &p).unwrap();
         let (eta, p_eta) = (*filter.eta_hat(), *filter.eta_covariance());
         let z = DVector::from_vec(vec![10.1, 9.3]);
         filter.update(&model, &sensor, &z).unwrap();
         let measure = |eta: &SVector<f64, 8>| {
             let qe = model.eta_to_extended(eta);
-            sensor.measure(&SVector::from([qe[0], qe[1]]))
+            sensor.measure(&SVector::from([qe[0], qe[1], qe[4]]))
         };
         let mut h = DMatrix::<f64>::zeros(2, 8);
         for j in 0..8 {
@@ -271,7 +284,7 @@ mod tests {
             h.set_column(j, &((measure(&(eta + d)) - measure(&(eta - d))) / 2e-6));
         }
         let pd = DMatrix::from_fn(8, 8, |i, j| p_eta[(i, j)]);
-        let s = &h * &pd * h.transpose() + sensor.covariance();
+        let s = &h * &pd * h.transpose() + sensor.noise().covariance().to_matrix();
         let gain = &pd * h.transpose() * s.try_inverse().unwrap();
         let expected_eta = DVector::from_column_slice(eta.as_slice()) + &gain * (z - measure(&eta));
         let expected_p = (DMatrix::identity(8, 8) - &gain * &h) * pd;

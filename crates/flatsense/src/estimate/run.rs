@@ -1,6 +1,6 @@
 //! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
-//! at `q0` and receives the planned physical inputs open-loop (no process noise), ranges are
-//! measured at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (`ekf` or `flat_ekf`) runs over
+//! at `q0` and receives the planned physical inputs open-loop (no process noise), the sensor
+//! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (`ekf` or `flat_ekf`) runs over
 //! them from `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator
 //! ([`crate::model::rk4_step`]).
 
@@ -9,7 +9,7 @@ use super::flat_ekf::FlatEkf;
 use super::{EstimateError, Estimator, EstimatorKind, state_error};
 use crate::linalg::spd_inverse;
 use crate::model::{FlatSystem, rk4_step};
-use crate::sensor::RangeSensor;
+use crate::sensor::{BuiltinSensor, Sensor};
 use crate::trajectory::Trajectory;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, SymmetricEigen};
 use rand::{Rng, RngExt};
@@ -39,32 +39,31 @@ where
     truth
 }
 
-/// Noisy ranges `z_i = h(q_i) + w_i`, `w_i ~ N(0, R)` (`R` = the sensor's per-sample covariance,
-/// m^2), at `t_1 .. t_N`: one vector per state of `truth` after the first. `w_i = L n_i` with `L`
-/// the Cholesky factor of `R` and `n_i` standard normal draws of `rng` (deterministic given it).
-pub fn measurements<R, const N: usize>(
-    sensor: &RangeSensor,
+/// Noisy measurements `z_i = h(pose(q_i)) + w_i`, `w_i ~ N(0, R)` (`R` = the sensor's per-sample
+/// covariance), at `t_1 .. t_N`: one vector per state of `truth` after the first. `w_i = F n_i`
+/// with `F` the Cholesky factor of `R` ([`crate::sensor::Noise::correlate`]) and `n_i` standard
+/// normal draws of `rng` (deterministic given it). Angle measurements are not wrapped after the
+/// noise is added (the filters wrap the innovations).
+pub fn measurements<M, S, R, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    sensor: &S,
     truth: &[SVector<f64, N>],
     rng: &mut R,
-) -> Result<Vec<DVector<f64>>, EstimateError>
+) -> Vec<DVector<f64>>
 where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
     R: Rng + ?Sized,
 {
-    let factor = sensor
-        .covariance()
-        .clone()
-        .cholesky()
-        .ok_or(EstimateError::NotPositiveDefinite { name: "sensor.noise_covariance", step: 0 })?
-        .l();
     let p = sensor.len();
-    Ok(truth
+    truth
         .iter()
         .skip(1)
         .map(|q| {
             let noise = DVector::<f64>::from_fn(p, |_, _| rng.sample(StandardNormal));
-            sensor.measure(&SVector::from([q[0], q[1]])) + &factor * noise
+            sensor.measure(&model.pose_of_state(q)) + sensor.noise().correlate(&noise)
         })
-        .collect())
+        .collect()
 }
 
 /// The outcome of one estimator run at `t_f` (DESIGN.md section 7 metrics).
@@ -75,7 +74,8 @@ pub struct FilterRun<const N: usize> {
     /// `RMS(e_f)`: root mean square over the `n` components of the final error (mixed units, as in
     /// the letter)
     pub rms_final: f64,
-    /// root mean square over the position components `(x, y)` of the final error, m
+    /// root mean square over the position components `(x, y)` of the final error (the model's
+    /// [`FlatSystem::position_components`]), m
     pub rms_position_final: f64,
     /// `lambda_min(P^-1(t_f))` of the estimator's covariance of `q`
     pub lambda_min_info: f64,
@@ -106,14 +106,20 @@ where
     if !lambda_min_info.is_finite() || !nees_final.is_finite() {
         return Err(non_finite("information"));
     }
+    // the inverse of a covariance conditioned beyond 1 / eps can come out indefinite
+    if lambda_min_info <= 0.0 {
+        let name = "the information P^-1(t_f) (its covariance is too ill-conditioned to invert)";
+        return Err(EstimateError::NotPositiveDefinite { name, step: estimator.step() });
+    }
     let rms_final = (e.norm_squared() / N as f64).sqrt();
-    let rms_position_final = ((e[0] * e[0] + e[1] * e[1]) / 2.0).sqrt();
+    let [x, y] = model.position_components();
+    let rms_position_final = ((e[x] * e[x] + e[y] * e[y]) / 2.0).sqrt();
     Ok(FilterRun { final_error: e, rms_final, rms_position_final, lambda_min_info, nees_final })
 }
 
 /// Checks the lengths of the trajectory and the measurements against the horizon and the sensor.
-fn check_inputs<const N: usize, const K: usize, const NE: usize>(
-    sensor: &RangeSensor,
+fn check_inputs<S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    sensor: &S,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
 ) -> Result<(), EstimateError> {
@@ -126,7 +132,7 @@ fn check_inputs<const N: usize, const K: usize, const NE: usize>(
         return Err(dimension("measurements", steps, measurements.len()));
     }
     if let Some(z) = measurements.iter().find(|z| z.len() != sensor.len()) {
-        return Err(dimension("ranges per measurement", sensor.len(), z.len()));
+        return Err(dimension("measurements per sample", sensor.len(), z.len()));
     }
     Ok(())
 }
@@ -134,23 +140,23 @@ fn check_inputs<const N: usize, const K: usize, const NE: usize>(
 /// What a filter run reads besides the path and the measurements: the model, the sensor and the
 /// initial covariances.
 #[derive(Debug, Clone)]
-pub struct FilterSetup<'a, M, const N: usize, const NE: usize> {
+pub struct FilterSetup<'a, M, const N: usize, const NE: usize, S = BuiltinSensor> {
     /// the robot
     pub model: &'a M,
     /// the sensor
-    pub sensor: &'a RangeSensor,
+    pub sensor: &'a S,
     /// `P0`, the covariance of the initial estimate of `q` (squared state units)
     pub covariance: SMatrix<f64, N, N>,
     /// `blkdiag(P0, extra variances)`, the covariance of the initial extended state
     pub extended_covariance: SMatrix<f64, NE, NE>,
 }
 
-impl<'a, M, const N: usize, const NE: usize> FilterSetup<'a, M, N, NE> {
+impl<'a, M, S, const N: usize, const NE: usize> FilterSetup<'a, M, N, NE, S> {
     /// The setup of a problem's filters from the prior information of `q` and of `q_e` (their
     /// inverses, which must be symmetric positive definite).
     pub fn from_information(
         model: &'a M,
-        sensor: &'a RangeSensor,
+        sensor: &'a S,
         prior: &SMatrix<f64, N, N>,
         extended_prior: &SMatrix<f64, NE, NE>,
     ) -> Result<Self, EstimateError> {
@@ -163,14 +169,15 @@ impl<'a, M, const N: usize, const NE: usize> FilterSetup<'a, M, N, NE> {
 
 /// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
 /// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
-pub fn run_ekf<M, const N: usize, const K: usize, const NE: usize>(
-    setup: &FilterSetup<'_, M, N, NE>,
+pub fn run_ekf<M, S, const N: usize, const K: usize, const NE: usize>(
+    setup: &FilterSetup<'_, M, N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
 ) -> Result<Ekf<N>, EstimateError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     check_inputs(setup.sensor, traj, measurements)?;
     let mut ekf = Ekf::new(*q_hat0, setup.covariance);
@@ -178,7 +185,7 @@ where
     for (i, z) in measurements.iter().enumerate() {
         let u = &traj.input;
         ekf.predict(setup.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
-        ekf.update(setup.sensor, z)?;
+        ekf.update(setup.model, setup.sensor, z)?;
     }
     Ok(ekf)
 }
@@ -186,14 +193,15 @@ where
 /// Runs the `flat_ekf` over `t_1 .. t_N` from `q_hat0`, completed by the planned extended states
 /// at `t0` (`traj.extended_state[0][N..]`), with covariance `setup.extended_covariance`: predict
 /// with the planned extended inputs, update with `measurements[i]` at `t_{i+1}`.
-pub fn run_flat_ekf<M, const N: usize, const K: usize, const NE: usize>(
-    setup: &FilterSetup<'_, M, N, NE>,
+pub fn run_flat_ekf<M, S, const N: usize, const K: usize, const NE: usize>(
+    setup: &FilterSetup<'_, M, N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
 ) -> Result<FlatEkf<N, K, NE>, EstimateError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     check_inputs(setup.sensor, traj, measurements)?;
     let mut qe0 = traj.extended_state[0];
@@ -210,9 +218,9 @@ where
 
 /// Runs the estimator `kind` over the executed plan (`truth` from [`execute`], `measurements`
 /// from [`measurements`]) from the initial estimate `q_hat0`, and returns its metrics at `t_f`.
-pub fn run_estimator<M, const N: usize, const K: usize, const NE: usize>(
+pub fn run_estimator<M, S, const N: usize, const K: usize, const NE: usize>(
     kind: EstimatorKind,
-    setup: &FilterSetup<'_, M, N, NE>,
+    setup: &FilterSetup<'_, M, N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
     truth: &[SVector<f64, N>],
     measurements: &[DVector<f64>],
@@ -220,6 +228,7 @@ pub fn run_estimator<M, const N: usize, const K: usize, const NE: usize>(
 ) -> Result<FilterRun<N>, EstimateError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     check_inputs(setup.sensor, traj, measurements)?;
     let steps = traj.horizon.steps;

@@ -14,6 +14,7 @@ use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, solve};
 use crate::problem::Problem;
+use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
 use rand::{RngExt, SeedableRng};
@@ -153,8 +154,8 @@ struct PathPlan {
 /// Runs path `index` of the experiment on `problem`: the random feasible path drawn with
 /// `path_rng(settings.seed, index)`, a plan of each requested method from it, and every path
 /// executed and estimated `settings.runs` times.
-pub fn run_path<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn run_path<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
     index: usize,
 ) -> PathResult
@@ -202,8 +203,8 @@ where
 }
 
 /// The exact Gramian's spectrum and every estimator's metrics along one path.
-fn measure_path<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+fn measure_path<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
     index: usize,
     path: PathPlan,
@@ -259,8 +260,8 @@ where
 
 /// Runs estimator `kind` `settings.runs` times over the executed path (common random numbers:
 /// run `m` of path `index` draws the same initial estimate and noise for every method).
-fn estimate_runs<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+fn estimate_runs<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
     index: usize,
     kind: EstimatorKind,
@@ -288,8 +289,8 @@ where
         let mut rng = run_rng(settings.seed, index, run);
         let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
         let q_hat0 = problem.initial_state + l0 * xi;
-        let outcome = measurements(&problem.info.sensor, truth, &mut rng)
-            .and_then(|z| run_estimator(kind, &setup, traj, truth, &z, &q_hat0));
+        let z = measurements(&problem.model, &problem.info.sensor, truth, &mut rng);
+        let outcome = run_estimator(kind, &setup, traj, truth, &z, &q_hat0);
         match outcome {
             Ok(r) if r.rms_final.is_finite() => {
                 rms.push(r.rms_final);

@@ -7,79 +7,65 @@
 //! `G^qe(-inf, t_f) = J_eta(t_f)^-T (Phi^T G^eta(-inf, t0) Phi + G^eta(t0, t_f)) J_eta(t_f)^-1`,
 //! whose leading `n x n` block is returned.
 
+use super::measurement::{eta_information, measurement_factor, position_jacobian};
 use super::{GramianError, Information, Method};
 use crate::Real;
 use crate::error::Error;
 use crate::linalg::{brunovsky_exp, brunovsky_input_gain, congruence, lift};
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
-use crate::real::{Grad, derivative_of, jacobian, unit};
+use crate::real::{Grad, derivative_of, unit};
+use crate::sensor::{Sensed, Sensor, pose_information};
 use crate::trajectory::{FlatPath, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual, Dual64};
 
-/// `d (x, y) / d eta`: how the Brunovsky state moves the sensed position.
-fn position_jacobian<M, T, const N: usize, const K: usize, const NE: usize>(
+/// `W(p)` of a position-reading sensor at the position of half-step sample `j` (the flat
+/// quadrature's `2 x 2` blocks).
+fn position_information_at<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    eta: &SVector<T, NE>,
-) -> SMatrix<T, 2, NE>
-where
-    M: FlatSystem<N, K, NE>,
-    T: Real,
-{
-    jacobian(|e| model.position_of_eta(e), eta)
-}
-
-/// `H_eta^T W H_eta` at half-step sample `j`.
-pub(super) fn eta_measurement_information<M, T, const N: usize, const K: usize, const NE: usize>(
-    model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<T, N, K, NE>,
     j: usize,
-) -> Result<(SMatrix<T, 2, NE>, SMatrix<T, 2, 2>), GramianError>
+) -> Result<SMatrix<T, 2, 2>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     T: Real,
 {
-    Ok((position_jacobian(model, &traj.eta(j)), position_information_at(info, traj, j)?))
-}
-
-/// `W(p)` of the range sensor at the position of half-step sample `j`.
-fn position_information_at<T: Real, const N: usize, const K: usize, const NE: usize>(
-    info: &Information<N, NE>,
-    traj: &Trajectory<T, N, K, NE>,
-    j: usize,
-) -> Result<SMatrix<T, 2, 2>, GramianError> {
     let q = &traj.state[j];
-    let p = SVector::<T, 2>::new(q[0], q[1]);
-    info.sensor.position_information(&p).ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })
+    let [x, y] = model.position_components();
+    pose_information(&info.sensor, &SVector::<T, 2>::new(q[x], q[y]))
+        .ok_or(GramianError::ThroughMarker { sample: j, time: traj.horizon.time(j) })
 }
 
 /// `G^eta(t0, t_f)` (letter eq. 9) by Simpson's rule on the half-step grid, the transition being
 /// `exp(A_b (tau - t_f))` in closed form.
-pub fn brunovsky_quadrature<M, T, const N: usize, const K: usize, const NE: usize>(
+pub fn brunovsky_quadrature<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<T, N, K, NE>,
 ) -> Result<SMatrix<T, NE, NE>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     T: Real,
 {
     let last = traj.last();
     let tf = traj.horizon.time(last);
     let h = traj.horizon.step;
     let mut g = SMatrix::<T, NE, NE>::zeros();
-    // a position that is the flat output has the constant H_eta = [I 0] (no Jacobian per sample)
-    let flat = is_flat_position::<K, NE>(&position_jacobian(model, &traj.eta(0)).map(|x| x.value()));
+    // a position that is the flat output, seen alone, has the constant H_eta = [I 0] (no
+    // Jacobian per sample)
+    let flat = matches!(Sensed::of(model, &info.sensor), Sensed::Position(_))
+        && is_flat_position::<K, NE>(&position_jacobian(model, &traj.eta(0)).map(|x| x.value()));
     for j in 0..=last {
         let weight = simpson_weight(j, last, h);
         let s = traj.horizon.time(j) - tf;
         if flat {
-            add_kronecker(&mut g, &powers::<NE>(s, K), &position_information_at(info, traj, j)?, weight);
+            add_kronecker(&mut g, &powers::<NE>(s, K), &position_information_at(model, info, traj, j)?, weight);
         } else {
-            let (jp, w) = eta_measurement_information(model, info, traj, j)?;
-            g += congruence(&measurement_factor::<T, K, NE>(&jp, s), &w) * T::cst(weight);
+            g += eta_information(model, info, traj, j, s)? * T::cst(weight);
         }
     }
     if flat {
@@ -88,36 +74,17 @@ where
     Ok(g)
 }
 
-/// `L = H_eta exp(A_b s)` for the position Jacobian `jp = H_eta`: `exp(A_b s)` is block
-/// upper-triangular with blocks `s^(b-a) / (b-a)! I_K`, so column block `b` of `L` is
-/// `sum_(a <= b) s^(b-a) / (b-a)! jp_a` (no `NE x NE` product).
-fn measurement_factor<T: Real, const K: usize, const NE: usize>(jp: &SMatrix<T, 2, NE>, s: f64) -> SMatrix<T, 2, NE> {
-    let r = NE / K;
-    let coefficients = powers::<NE>(s, K);
-    let mut out = SMatrix::<T, 2, NE>::zeros();
-    for b in 0..r {
-        for a in 0..=b {
-            let c = coefficients[b - a];
-            for d in 0..K {
-                for row in 0..2 {
-                    out[(row, b * K + d)] += jp[(row, a * K + d)] * c;
-                }
-            }
-        }
-    }
-    out
-}
-
 /// The Gramian of `q` by letter eq. (21) in the variant `method` (`as-fl`, `as-fl-brunovsky` or
 /// `as-fl-corrected`; `as` is rejected with `None`).
-pub fn as_fl_gramian<M, T, const N: usize, const K: usize, const NE: usize>(
+pub fn as_fl_gramian<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<T, N, K, NE>,
     method: Method,
 ) -> Option<Result<SMatrix<T, N, N>, GramianError>>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     T: Real,
 {
     if method == Method::As {
@@ -126,14 +93,15 @@ where
     Some(as_fl_inner(model, info, traj, method))
 }
 
-fn as_fl_inner<M, T, const N: usize, const K: usize, const NE: usize>(
+fn as_fl_inner<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<T, N, K, NE>,
     method: Method,
 ) -> Result<SMatrix<T, N, N>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     T: Real,
 {
     let quadrature = brunovsky_quadrature(model, info, traj)?;
@@ -142,9 +110,9 @@ where
 
 /// Letter eq. (21) around a given quadrature `G^eta(t0, t_f)`: the prior mapped by `J_eta(t0)` and
 /// `Phi_eta`, then everything by `J_eta(t_f)^-1`; the leading `n x n` block.
-fn end_point_map<M, T, const N: usize, const K: usize, const NE: usize>(
+fn end_point_map<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<T, N, K, NE>,
     method: Method,
     quadrature: SMatrix<T, NE, NE>,
@@ -217,9 +185,9 @@ fn simpson_weight(j: usize, last: usize, h: f64) -> f64 {
 /// the quadrature, a sum of `2N + 1` per-sample terms, is contracted at each sample with
 /// `d (w_j L_j^T W(p_j) L_j)`, `L_j = H_eta exp(A_b (t_j - t_f))`, through the gradient of `W`
 /// over the position.
-pub(crate) fn as_fl_gramian_gradient<M, P, const N: usize, const K: usize, const NE: usize, const W: usize>(
+pub(crate) fn as_fl_gramian_gradient<M, S, P, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &P,
     method: Method,
     mu: f64,
@@ -227,6 +195,7 @@ pub(crate) fn as_fl_gramian_gradient<M, P, const N: usize, const K: usize, const
 ) -> Result<(Spectrum, SVector<f64, W>), Error>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     P: FlatPath<Grad<W>, N, K, NE>,
 {
     let last = traj.last_sample();
@@ -238,18 +207,17 @@ where
     let (eta_first, eta_last) = (traj.eta_at(0).ok_or(unsampled(0))?, traj.eta_at(last).ok_or(unsampled(last))?);
     let v_last = traj.flat_input_at(last).ok_or(unsampled(last))?;
     let eta0 = eta_first.map(|x| x.re);
+    let components = model.position_components();
     let jp = position_jacobian(model, &eta0);
-    let factor = |j: usize| measurement_factor::<f64, K, NE>(&jp, horizon.time(j) - tf);
+    let factor = |j: usize| measurement_factor::<f64, 2, K, NE>(&jp, horizon.time(j) - tf);
     let flat_position = is_flat_position::<K, NE>(&jp);
     // W(p_j) with its gradient over the position, kept for the reverse sweep below
     measurement.clear();
     let mut quadrature = SMatrix::<f64, NE, NE>::zeros();
     for j in 0..=last {
-        let position = traj.position(j);
+        let position = traj.position(j, components);
         let p = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(position[d].re, d));
-        let w = info
-            .sensor
-            .position_information(&p)
+        let w = pose_information(&info.sensor, &p)
             .ok_or(GramianError::ThroughMarker { sample: j, time: horizon.time(j) })?;
         let weight = simpson_weight(j, last, h);
         if flat_position {
@@ -306,7 +274,7 @@ where
         for (c, x) in weights.iter().zip(w.iter()) {
             dp += derivative_of(x) * *c;
         }
-        let position = traj.position(j);
+        let position = traj.position(j, components);
         gradient += derivative_of(&position[0]) * dp[0] + derivative_of(&position[1]) * dp[1];
     }
     Ok((spectrum, gradient))
@@ -317,7 +285,7 @@ where
 /// `L^T W L = (c c^T) (x) W` ([`add_kronecker`]) and `L S L^T = sum_(b,d) c_b c_d S_bd`
 /// ([`kronecker_weights`]): a few times fewer multiply-adds than the products of the general
 /// `2 x NE` factor, ~400 samples per gradient pass. (Entries `b >= NE / k` stay zero.)
-fn powers<const NE: usize>(s: f64, k: usize) -> [f64; NE] {
+pub(super) fn powers<const NE: usize>(s: f64, k: usize) -> [f64; NE] {
     let mut c = [0.0; NE];
     let mut value = 1.0;
     for (b, entry) in c.iter_mut().enumerate().take(NE / k) {

@@ -8,6 +8,7 @@
 
 pub mod brunovsky;
 mod integrate;
+pub(crate) mod measurement;
 pub mod reference;
 pub mod sensitivity;
 
@@ -16,7 +17,7 @@ pub(crate) use integrate::information_adjoint;
 pub use integrate::{CoefficientSensitivities, OdeGrid, dense_pattern, integrate_information};
 pub use sensitivity::{as_gramian, dynamics_pattern};
 
-use crate::sensor::RangeSensor;
+use crate::sensor::{BuiltinSensor, Sensor};
 use nalgebra::{DMatrix, SMatrix};
 use std::fmt;
 use std::str::FromStr;
@@ -95,20 +96,20 @@ pub enum GramianError {
 
 /// What every Gramian needs besides the trajectory: the sensor and the priors.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Information<const N: usize, const NE: usize> {
-    /// the range sensor with its weight `W = (R dT)^-1`
-    pub sensor: RangeSensor,
+pub struct Information<const N: usize, const NE: usize, S = BuiltinSensor> {
+    /// the sensor with its weight `W = (R dT)^-1`
+    pub sensor: S,
     /// `P0^-1`, prior information of the state `q`
     pub prior: SMatrix<f64, N, N>,
     /// `blkdiag(P0, extra)^-1`, prior information of the extended state `q_e`
     pub extended_prior: SMatrix<f64, NE, NE>,
 }
 
-impl<const N: usize, const NE: usize> Information<N, NE> {
+impl<const N: usize, const NE: usize, S: Sensor> Information<N, NE, S> {
     /// Builds the priors from `P0` (n x n, SPD, checked by the scenario) and the variances of the
     /// extended states absent from `q`. Returns `None` if `P0` is not positive definite or a
     /// variance is not positive.
-    pub fn new(sensor: RangeSensor, p0: &DMatrix<f64>, extra_variances: &[f64]) -> Option<Self> {
+    pub fn new(sensor: S, p0: &DMatrix<f64>, extra_variances: &[f64]) -> Option<Self> {
         if p0.nrows() != N || p0.ncols() != N || extra_variances.len() != NE - N {
             return None;
         }

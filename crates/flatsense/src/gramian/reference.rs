@@ -8,12 +8,12 @@
 pub use super::brunovsky::brunovsky_quadrature;
 pub use super::integrate::{OdeGrid, dense_pattern, integrate_information};
 
-use super::brunovsky::eta_measurement_information;
-use super::sensitivity::state_measurement_information;
+use super::measurement::{eta_information, state_information};
 use super::{GramianError, Information};
 use crate::linalg::congruence;
 use crate::model::FlatSystem;
 use crate::real::jacobian;
+use crate::sensor::Sensor;
 use crate::tangent::Tangent;
 use crate::trajectory::Trajectory;
 use nalgebra::{Const, SMatrix};
@@ -21,13 +21,14 @@ use nalgebra::{Const, SMatrix};
 /// Exact Gramian of the extended state `q_e` by the information ODE of the extended system
 /// (`u_e` known, prior `blkdiag(P0, extra)^-1`). Its leading `n x n` block equals the `as` Gramian
 /// (the extra states do not feed back into `q`'s measurements). Validation only: `f64`.
-pub fn extended_gramian<M, const N: usize, const K: usize, const NE: usize>(
+pub fn extended_gramian<M, S, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
 ) -> Result<SMatrix<f64, NE, NE>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     let jumps: Vec<usize> = traj.left_limits.iter().map(|l| l.0).collect();
     let mut failure = None;
@@ -39,7 +40,7 @@ where
         let a = jacobian(|qe| model.extended_dynamics(qe, &ue), &traj.extended_state[j]);
         let mut w = SMatrix::<f64, NE, NE>::zeros();
         let q = traj.extended_state[j].fixed_rows::<N>(0).into_owned();
-        match state_measurement_information(info, &q, j, traj.horizon.time(j)) {
+        match state_information(model, info, &q, j, traj.horizon.time(j)) {
             Ok(m) => w.fixed_view_mut::<N, N>(0, 0).copy_from(&m),
             Err(e) => {
                 failure.get_or_insert(e);
@@ -54,13 +55,14 @@ where
 /// `d eta' = (A_b + B_b dv/d eta |u_e) d eta`, `H_eta = H J_eta`, prior mapped by `J_eta(t0)`, then
 /// mapped back with `J_eta(t_f)^-1`. Equals [`extended_gramian`] up to the integrator's error,
 /// independently of eq. (21)'s approximation. Validation only: `f64`.
-pub fn eta_exact_gramian<M, const N: usize, const K: usize, const NE: usize>(
+pub fn eta_exact_gramian<M, S, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
 ) -> Result<SMatrix<f64, NE, NE>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     let j0 = model.eta_jacobian(&traj.eta(0));
     let prior = congruence(&j0, &info.extended_prior);
@@ -88,8 +90,8 @@ where
                 a[(NE - K + r, c)] = dv[(r, c)];
             }
         }
-        let w = match eta_measurement_information(model, info, traj, j) {
-            Ok((jp, w)) => congruence(&jp, &w),
+        let w = match eta_information(model, info, traj, j, 0.0) {
+            Ok(w) => w,
             Err(e) => {
                 failure.get_or_insert(e);
                 SMatrix::zeros()

@@ -1,6 +1,7 @@
 //! Method `as` (\[11\]): `G(t0) = P0^-1`, `G' = -A^T G - G A + H^T W H` along the planned trajectory
 //! by RK4 with step `dT` (stages at the half-step samples); `G(t_f) = G_c(-inf, t_f)`.
 
+use super::measurement::{state_information, state_information_gradient};
 use super::{
     CoefficientSensitivities, GramianError, Information, Method, OdeGrid, information_adjoint, integrate_information,
 };
@@ -9,6 +10,7 @@ use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_sensitivity};
 use crate::real::{Grad, derivative_of};
+use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual, Dual64};
@@ -79,29 +81,16 @@ fn second_derivative<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, co
     model.dynamics(&qd, &ud).map(|x| x.eps.eps)
 }
 
-/// `H^T W H` of the state `q` (only the position block is non-zero for range sensors).
-pub(crate) fn state_measurement_information<T: Real, const N: usize, const NE: usize>(
-    info: &Information<N, NE>,
-    q: &SVector<T, N>,
-    sample: usize,
-    time: f64,
-) -> Result<SMatrix<T, N, N>, GramianError> {
-    let p = SVector::<T, 2>::new(q[0], q[1]);
-    let block = info.sensor.position_information(&p).ok_or(GramianError::ThroughMarker { sample, time })?;
-    let mut out = SMatrix::<T, N, N>::zeros();
-    out.fixed_view_mut::<2, 2>(0, 0).copy_from(&block);
-    Ok(out)
-}
-
 /// The exact Gramian `G_c(-inf, t_f)` of `q` (method `as`).
-pub fn as_gramian<M, T, const N: usize, const K: usize, const NE: usize>(
+pub fn as_gramian<M, S, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     pattern: &[(usize, usize)],
     traj: &Trajectory<T, N, K, NE>,
 ) -> Result<SMatrix<T, N, N>, GramianError>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
     T: Real,
 {
     let mut failure = None;
@@ -112,7 +101,7 @@ where
         let q = &traj.state[j];
         let u = if left { traj.input_left(j) } else { &traj.input[j] };
         let a = model.dynamics_jacobian(q, u);
-        let w = match state_measurement_information(info, q, j, traj.horizon.time(j)) {
+        let w = match state_information(model, info, q, j, traj.horizon.time(j)) {
             Ok(w) => w,
             Err(e) => {
                 failure.get_or_insert(e);
@@ -136,9 +125,9 @@ where
 /// sample, and those are contracted with the local derivatives of `A(q, u)` and `Q(q)` (small
 /// `f64` duals over `q` and `u`) and the `W` tangents `dq_j`, `du_j` that `traj` carries. The
 /// forward-mode alternative pushes `W`-wide duals through every RK4 stage.
-pub(crate) fn as_gramian_gradient<M, const N: usize, const K: usize, const NE: usize, const W: usize>(
+pub(crate) fn as_gramian_gradient<M, S, const N: usize, const K: usize, const NE: usize, const W: usize>(
     model: &M,
-    info: &Information<N, NE>,
+    info: &Information<N, NE, S>,
     pattern: &[(usize, usize)],
     curvature: &[(usize, usize)],
     traj: &Trajectory<Grad<W>, N, K, NE>,
@@ -147,6 +136,7 @@ pub(crate) fn as_gramian_gradient<M, const N: usize, const K: usize, const NE: u
 ) -> Result<(Spectrum, SVector<f64, W>), Error>
 where
     M: FlatSystem<N, K, NE>,
+    S: Sensor,
 {
     let mut failure = None;
     let mut spectrum_found = None;
@@ -158,7 +148,7 @@ where
         |j, left| {
             let q = traj.state[j].map(|x| x.re);
             let u = if left { traj.input_left(j) } else { &traj.input[j] }.map(|x| x.re);
-            let w = state_measurement_information(info, &q, j, traj.horizon.time(j)).unwrap_or_else(|e| {
+            let w = state_information(model, info, &q, j, traj.horizon.time(j)).unwrap_or_else(|e| {
                 failure.get_or_insert(e);
                 SMatrix::zeros()
             });
@@ -192,14 +182,14 @@ where
 
 /// What the local gradients of method `as` read: the model, the sensor and priors, the sparsity of
 /// `A` and the second derivatives of `f` that may be non-zero.
-struct LocalGradient<'a, M, const N: usize, const NE: usize> {
+struct LocalGradient<'a, M, S, const N: usize, const NE: usize> {
     model: &'a M,
-    info: &'a Information<N, NE>,
+    info: &'a Information<N, NE, S>,
     pattern: &'a [(usize, usize)],
     curvature: &'a [(usize, usize)],
 }
 
-impl<M, const N: usize, const NE: usize> LocalGradient<'_, M, N, NE> {
+impl<M, S: Sensor, const N: usize, const NE: usize> LocalGradient<'_, M, S, N, NE> {
     /// `d (<A_bar, A(q, u)> + <Q_bar, Q(q)>)` along the `W` tangents of `q` and `u`.
     ///
     /// The local gradient over `z = (q, u)` is formed in `f64` first, from the second derivatives
@@ -229,12 +219,10 @@ impl<M, const N: usize, const NE: usize> LocalGradient<'_, M, N, NE> {
             let weight: f64 = pattern.iter().filter(|&&(_, i)| i == column).map(|&(k, i)| a_bar[(k, i)] * f[k]).sum();
             chain(m, weight);
         }
-        let position = SVector::<f64, 2>::new(qv[0], qv[1]);
-        if let Some(dp) =
-            info.sensor.position_information_gradient(&position, &q_bar.fixed_view::<2, 2>(0, 0).into_owned())
-        {
-            chain(0, dp[0]);
-            chain(1, dp[1]);
+        if let Some(dq) = state_information_gradient(model, info, &qv, q_bar) {
+            for (m, &weight) in dq.iter().enumerate() {
+                chain(m, weight);
+            }
         }
         out
     }

@@ -15,7 +15,14 @@ use nalgebra::{SMatrix, SVector};
 /// - the extended state `q_e` holds the state `q` in its first `N` components;
 /// - the Brunovsky state is the flat jet `eta = (xi, xi', ..., xi^(r-1))` stacked in blocks of
 ///   `K`, and `v = xi^(r) = Gamma(q_e) + E(q_e) u_e`;
-/// - the first two state components are the planar position (what range sensors see).
+/// - the model declares which state components are its planar position and, where it has one,
+///   its heading ([`FlatSystem::position_components`], [`FlatSystem::heading_component`]): what
+///   a sensor sees; which are angles ([`FlatSystem::angle_components`]); and the expression that
+///   vanishes on the flatness singularity ([`FlatSystem::singularity_margin`]).
+///
+/// A [`crate::Problem`] checks the declaration against the maps when it is built
+/// ([`crate::model::check_model`]): the numbers of names and units, the indices, and that
+/// `F_eta` and `F_eta^-1` invert each other and reproduce the dynamics at generic points.
 ///
 /// Implement the maps generically over [`Real`] so that dual numbers flow through them;
 /// the provided methods derive `A = df/dq`, `J_eta = d q_e / d eta`, its inverse and
@@ -35,6 +42,10 @@ use nalgebra::{SMatrix, SVector};
 ///     fn state_names(&self) -> &'static [&'static str] { &["x", "y", "vx", "vy"] }
 ///     fn input_names(&self) -> &'static [&'static str] { &["ax", "ay"] }
 ///     fn extended_names(&self) -> &'static [&'static str] { &[] }
+///     fn state_units(&self) -> &'static [&'static str] { &["m", "m", "m/s", "m/s"] }
+///     fn input_units(&self) -> &'static [&'static str] { &["m/s^2", "m/s^2"] }
+///     fn extended_units(&self) -> &'static [&'static str] { &[] }
+///     fn position_components(&self) -> [usize; 2] { [0, 1] }
 ///     fn dynamics<T: Real>(&self, q: &SVector<T, 4>, u: &SVector<T, 2>) -> SVector<T, 4> {
 ///         SVector::from([q[2], q[3], u[0], u[1]])
 ///     }
@@ -68,6 +79,24 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
     /// Names of the `NE - N` extended states absent from `q`, which follow `q` in `q_e`.
     fn extended_names(&self) -> &'static [&'static str];
 
+    /// Units of the `N` state components (`"m"`, `"rad"`, `"m/s"`, ...).
+    fn state_units(&self) -> &'static [&'static str];
+
+    /// Units of the `K` input components.
+    fn input_units(&self) -> &'static [&'static str];
+
+    /// Units of the `NE - N` extended states absent from `q`.
+    fn extended_units(&self) -> &'static [&'static str];
+
+    /// The state components that are the planar position `(x, y)` a sensor sees.
+    fn position_components(&self) -> [usize; 2];
+
+    /// The state component that is the heading (the angle of the robot's frame, what a bearing
+    /// sensor measures from), if the robot has one.
+    fn heading_component(&self) -> Option<usize> {
+        None
+    }
+
     /// The dynamics `q' = f(q, u)` (letter eq. 1).
     fn dynamics<T: Real>(&self, q: &SVector<T, N>, u: &SVector<T, K>) -> SVector<T, N>;
 
@@ -87,12 +116,32 @@ pub trait FlatSystem<const N: usize, const K: usize, const NE: usize>: Clone + S
     /// unit of the scenario's `bounds.singularity_margin`.
     fn singularity_margin<T: Real>(&self, qe: &SVector<T, NE>) -> T;
 
-    /// The sensed planar position `(x, y)` (the first two components of `F_eta^-1(eta)`) as a
-    /// function of `eta`. Override it when it is cheaper than the whole inverse map (the flat output
-    /// is often the position itself): the Brunovsky Gramians differentiate it at every sample.
+    /// The sensed planar position (the [`FlatSystem::position_components`] of
+    /// `F_eta^-1(eta)`) as a function of `eta`. Override it when it is cheaper than the whole
+    /// inverse map (the flat output is often the position itself): the Brunovsky Gramians
+    /// differentiate it at every sample.
     fn position_of_eta<T: Real>(&self, eta: &SVector<T, NE>) -> SVector<T, 2> {
         let qe = self.eta_to_extended(eta);
-        SVector::<T, 2>::new(qe[0], qe[1])
+        let [x, y] = self.position_components();
+        SVector::<T, 2>::new(qe[x], qe[y])
+    }
+
+    /// The sensed pose `(x, y, heading)` as a function of `eta` (heading 0 for a robot without
+    /// one).
+    fn pose_of_eta<T: Real>(&self, eta: &SVector<T, NE>) -> SVector<T, 3> {
+        let p = self.position_of_eta(eta);
+        let heading = match self.heading_component() {
+            Some(h) => self.eta_to_extended(eta)[h],
+            None => T::cst(0.0),
+        };
+        SVector::<T, 3>::new(p[0], p[1], heading)
+    }
+
+    /// The sensed pose `(x, y, heading)` of the state `q` (heading 0 for a robot without one).
+    fn pose_of_state<T: Real>(&self, q: &SVector<T, N>) -> SVector<T, 3> {
+        let [x, y] = self.position_components();
+        let heading = self.heading_component().map_or(T::cst(0.0), |h| q[h]);
+        SVector::<T, 3>::new(q[x], q[y], heading)
     }
 
     /// Whether the sensed position is the flat output itself (`position_of_eta(eta)` returns

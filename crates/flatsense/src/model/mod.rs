@@ -1,11 +1,15 @@
 //! Differentially flat robot models (DESIGN.md section 3) and the trait a user implements to add
 //! one.
 
+mod car;
+mod check;
 mod flat_system;
 mod integrate;
 mod planar_quadrotor;
 mod unicycle;
 
+pub use car::Car;
+pub use check::{ModelError, check_model};
 pub use flat_system::FlatSystem;
 pub use integrate::rk4_step;
 pub use planar_quadrotor::PlanarQuadrotor;

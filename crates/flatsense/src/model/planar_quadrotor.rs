@@ -41,6 +41,27 @@ impl FlatSystem<6, 2, 8> for PlanarQuadrotor {
         &["thrust", "thrust_rate"]
     }
 
+    fn state_units(&self) -> &'static [&'static str] {
+        &["m", "m", "m/s", "m/s", "rad", "rad/s"]
+    }
+
+    fn input_units(&self) -> &'static [&'static str] {
+        &["N", "N m"]
+    }
+
+    fn extended_units(&self) -> &'static [&'static str] {
+        &["N", "N/s"]
+    }
+
+    fn position_components(&self) -> [usize; 2] {
+        [0, 1]
+    }
+
+    /// The body's pitch angle `theta` (the camera is fixed to the body).
+    fn heading_component(&self) -> Option<usize> {
+        Some(4)
+    }
+
     fn dynamics<T: Real>(&self, q: &SVector<T, 6>, u: &SVector<T, 2>) -> SVector<T, 6> {
         let (s, c) = q[4].sin_cos();
         // products with plain numbers (`x * 2.0`, not `x * T::cst(2.0)`) skip the product rule's

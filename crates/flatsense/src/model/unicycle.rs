@@ -27,6 +27,26 @@ impl FlatSystem<3, 2, 4> for Unicycle {
         &["v"]
     }
 
+    fn state_units(&self) -> &'static [&'static str] {
+        &["m", "m", "rad"]
+    }
+
+    fn input_units(&self) -> &'static [&'static str] {
+        &["m/s", "rad/s"]
+    }
+
+    fn extended_units(&self) -> &'static [&'static str] {
+        &["m/s"]
+    }
+
+    fn position_components(&self) -> [usize; 2] {
+        [0, 1]
+    }
+
+    fn heading_component(&self) -> Option<usize> {
+        Some(2)
+    }
+
     fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
         let (s, c) = q[2].sin_cos();
         SVector::from([u[0] * c, u[0] * s, u[1]])

@@ -21,6 +21,7 @@ use crate::Real;
 use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::problem::Problem;
+use crate::sensor::Sensor;
 use crate::spline::BSpline;
 use crate::timing::{TimingLaw, curve_length};
 use nalgebra::SVector;
@@ -74,7 +75,7 @@ fn basis_at_zero(spline: &BSpline, r: usize, duration: f64) -> Vec<Vec<f64>> {
 impl<const K: usize> Decision<K> {
     /// The decision vector of `problem` (bounds: extras from the matching input bounds, free
     /// control points in the state box widened by half its size on each side).
-    pub fn new<M, const N: usize, const NE: usize>(problem: &Problem<M, N, K, NE>) -> Self
+    pub fn new<M, S: Sensor, const N: usize, const NE: usize>(problem: &Problem<M, N, K, NE, S>) -> Self
     where
         M: FlatSystem<N, K, NE>,
     {
@@ -135,9 +136,9 @@ impl<const K: usize> Decision<K> {
 
     /// The pinned control points (of the shape, unscaled, under the constant-speed law) for the
     /// leading scalars `scalars` of a decision vector.
-    pub fn pinned_points<M, T, const N: usize, const NE: usize>(
+    pub fn pinned_points<M, S: Sensor, T, const N: usize, const NE: usize>(
         &self,
-        problem: &Problem<M, N, K, NE>,
+        problem: &Problem<M, N, K, NE, S>,
         scalars: &[T],
         out: &mut Vec<SVector<T, K>>,
     ) where
@@ -165,9 +166,9 @@ impl<const K: usize> Decision<K> {
     }
 
     /// All `L` control points for decision vector `x` (in any scalar).
-    pub fn control_points<M, T, const N: usize, const NE: usize>(
+    pub fn control_points<M, S: Sensor, T, const N: usize, const NE: usize>(
         &self,
-        problem: &Problem<M, N, K, NE>,
+        problem: &Problem<M, N, K, NE, S>,
         x: &[T],
         out: &mut Vec<SVector<T, K>>,
     ) where
@@ -192,9 +193,9 @@ impl<const K: usize> Decision<K> {
     /// The decision vector of a plan's `L` control points, or an error naming the control point
     /// that disagrees with the scenario's start. Under the constant-speed law the plan's curve is
     /// taken as the shape, so a plan longer or shorter than `speed T` comes back scaled to it.
-    pub fn from_control_points<M, const N: usize, const NE: usize>(
+    pub fn from_control_points<M, S: Sensor, const N: usize, const NE: usize>(
         &self,
-        problem: &Problem<M, N, K, NE>,
+        problem: &Problem<M, N, K, NE, S>,
         points: &[SVector<f64, K>],
     ) -> Result<Vec<f64>, Error>
     where
@@ -264,8 +265,8 @@ fn disagreement<const K: usize>(i: usize, found: &SVector<f64, K>, expected: &SV
 
 /// `eta(t0) = F_eta(q0, extras)`: the Brunovsky state at the start for given values of the
 /// extended states absent from `q`.
-fn initial_eta<M, T, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+fn initial_eta<M, S: Sensor, T, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     extras: &[T],
 ) -> SVector<T, NE>
 where
@@ -284,16 +285,21 @@ where
 
 /// Bounds of the free extended initial states: an input's bounds when the extended state is
 /// that input (unicycle `v`, quadrotor `thrust`), raised to the singularity margin for the
-/// singular one; `[-10, 10]` (unit/s) otherwise (quadrotor `thrust_rate`).
-pub(crate) fn extra_bounds<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+/// singular one (the extended state that is [`FlatSystem::margin_input`]); `[-10, 10]` (unit/s)
+/// otherwise (quadrotor `thrust_rate`, car `a`).
+pub(crate) fn extra_bounds<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
 ) -> (Vec<f64>, Vec<f64>)
 where
     M: FlatSystem<N, K, NE>,
 {
-    let mut lo = Vec::new();
-    let mut hi = Vec::new();
-    for (i, name) in problem.model.extended_names().iter().enumerate() {
+    let (model, mut lo, mut hi) = (&problem.model, Vec::new(), Vec::new());
+    // the extended state that is the margin's input (unicycle and car v, quadrotor thrust)
+    let singular = model
+        .margin_input()
+        .and_then(|c| model.input_names().get(c))
+        .and_then(|input| model.extended_names().iter().position(|name| name == input));
+    for (i, name) in model.extended_names().iter().enumerate() {
         let bound = problem
             .model
             .input_names()
@@ -302,10 +308,10 @@ where
             .and_then(|c| problem.input_bounds.iter().find(|b| b.0 == c));
         let (l, h) = match bound {
             Some(&(_, l, h)) => (l, h),
-            None if i == 0 => (problem.singularity_margin, 100.0 * problem.singularity_margin.max(1.0)),
+            None if Some(i) == singular => (problem.singularity_margin, 100.0 * problem.singularity_margin.max(1.0)),
             None => (-10.0, 10.0),
         };
-        let l = if i == 0 { l.max(problem.singularity_margin) } else { l };
+        let l = if Some(i) == singular { l.max(problem.singularity_margin) } else { l };
         lo.push(l);
         hi.push(h.max(l));
     }
@@ -314,17 +320,24 @@ where
 
 /// The box for free control points: the state bounds of `(x, y)` widened by half their size on
 /// each side (`+-100 m` around the start where a coordinate is unbounded).
-fn position_box<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+fn position_box<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
 ) -> (SVector<f64, K>, SVector<f64, K>)
 where
     M: FlatSystem<N, K, NE>,
 {
     let mut lo = SVector::<f64, K>::zeros();
     let mut hi = SVector::<f64, K>::zeros();
+    // flat output d is state component c: a position component when the flat output is the
+    // position (else the component of the same index, a rough scale)
+    let position = problem.model.position_components();
     for d in 0..K {
-        let start = problem.initial_state[d.min(N - 1)];
-        match problem.state_bounds.iter().find(|b| b.0 == d) {
+        let c = match position.get(d) {
+            Some(&c) if problem.model.flat_output_is_position() => c,
+            _ => d.min(N - 1),
+        };
+        let start = problem.initial_state[c];
+        match problem.state_bounds.iter().find(|b| b.0 == c) {
             Some(&(_, l, h)) => {
                 let w = 0.5 * (h - l);
                 lo[d] = l - w;

@@ -11,6 +11,7 @@ use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
 use crate::problem::{ConstraintKind, Problem};
 use crate::real::{Grad, derivative_of, unit};
+use crate::sensor::{BuiltinSensor, Sensor};
 use crate::timing::JetTangents;
 use crate::trajectory::{PartialTrajectory, Sampler, Trajectory};
 use nalgebra::SVector;
@@ -19,8 +20,8 @@ use std::any::Any;
 /// Evaluates `||G||_mu` of one method and the constraints `g <= 0` of Problem 1, holding the work
 /// memory (create once per solve).
 #[derive(Debug, Clone)]
-pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize> {
-    problem: &'a Problem<M, N, K, NE>,
+pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize, S = BuiltinSensor> {
+    problem: &'a Problem<M, N, K, NE, S>,
     decision: Decision<K>,
     method: Method,
     sampler: Sampler,
@@ -76,9 +77,11 @@ impl<const N: usize, const K: usize, const NE: usize> PassBuffers<N, K, NE> {
     }
 }
 
-impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'a, M, N, K, NE> {
+impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize>
+    Evaluator<'a, M, N, K, NE, S>
+{
     /// An evaluator of `method`'s objective on `problem`.
-    pub fn new(problem: &'a Problem<M, N, K, NE>, method: Method) -> Self {
+    pub fn new(problem: &'a Problem<M, N, K, NE, S>, method: Method) -> Self {
         Self {
             problem,
             decision: Decision::new(problem),
@@ -108,7 +111,7 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
     }
 
     /// The problem.
-    pub fn problem(&self) -> &'a Problem<M, N, K, NE> {
+    pub fn problem(&self) -> &'a Problem<M, N, K, NE, S> {
         self.problem
     }
 
@@ -272,7 +275,9 @@ impl<'a, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usiz
     }
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Evaluator<'_, M, N, K, NE> {
+impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize>
+    Evaluator<'_, M, N, K, NE, S>
+{
     /// A pass of [`Self::evaluate_with_selected_rows`] for an objective that reads only the
     /// positions and the end points (the problem's partial passes): the values of
     /// [`Self::evaluate`] (states and constraints at every sample, the objective by the `f64`
@@ -298,7 +303,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> E
             select(&self.constraints, &mut self.rows);
             self.wanted.clear();
             self.wanted.extend([0, self.trajectory.last()]);
-            let needed = self.rows.iter().map(|&i| self.kinds[i]).filter(|k| Problem::<M, N, K, NE>::needs_states(k.0));
+            let needed = self.rows.iter().map(|&i| self.kinds[i]).filter(|k| problem.needs_states(k.0));
             self.wanted.extend(needed.map(|k| k.1));
             self.wanted.sort_unstable();
             self.wanted.dedup();

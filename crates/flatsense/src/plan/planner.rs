@@ -14,6 +14,7 @@ use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::problem::ConstraintRows;
 use crate::problem::Problem;
+use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 
 /// The result of planning one path.
@@ -51,8 +52,8 @@ fn rows<const K: usize>(points: &[nalgebra::SVector<f64, K>]) -> Vec<Vec<f64>> {
 
 /// Maximises `||G_c||_mu` of `method` over the decision vector from `x0` with `solver`, handing
 /// it the constraint rows as `problem.solver.constraint_rows` says.
-pub fn solve<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn solve<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     method: Method,
     solver: &dyn NlpSolver,
     x0: &[f64],
@@ -64,8 +65,8 @@ where
 }
 
 /// [`solve`], showing every evaluation to `observer` when one is given.
-pub fn solve_observed<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn solve_observed<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     method: Method,
     solver: &dyn NlpSolver,
     x0: &[f64],
@@ -129,8 +130,8 @@ pub enum InitialGuess<'a> {
 }
 
 /// The decision vector of an initial guess for `problem`.
-pub fn initial_decision<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn initial_decision<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     guess: InitialGuess<'_>,
 ) -> Result<Vec<f64>, Error>
 where
@@ -148,8 +149,8 @@ where
 /// Plans `problem` with its NLopt settings from `guess`: maximises `||G_c||_mu` of `method`
 /// ([`solve`] with [`NloptSolver`]). `Err` only when the guess cannot be made (no random feasible
 /// path, or control points that do not fit the problem); a solve that fails is a status.
-pub fn plan<M, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn plan<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     method: Method,
     guess: InitialGuess<'_>,
 ) -> Result<PlanOutcome, Error>

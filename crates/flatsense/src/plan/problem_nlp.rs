@@ -7,6 +7,7 @@ use super::nlp::Nlp;
 use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::objective::Spectrum;
+use crate::sensor::{BuiltinSensor, Sensor};
 
 /// One evaluation as an observer sees it.
 #[derive(Debug)]
@@ -29,18 +30,20 @@ pub trait Observe {
 
 /// Problem 1 over an [`Evaluator`], as an [`Nlp`]: maximise `||G||_mu` subject to the constraints,
 /// within the decision vector's bounds.
-pub struct ProblemNlp<'a, 'p, M, const N: usize, const K: usize, const NE: usize> {
-    evaluator: &'a mut Evaluator<'p, M, N, K, NE>,
+pub struct ProblemNlp<'a, 'p, M, const N: usize, const K: usize, const NE: usize, S = BuiltinSensor> {
+    evaluator: &'a mut Evaluator<'p, M, N, K, NE, S>,
     screened: bool,
     lazy: bool,
     observer: Option<&'a mut dyn Observe>,
 }
 
-impl<'a, 'p, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> ProblemNlp<'a, 'p, M, N, K, NE> {
+impl<'a, 'p, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize>
+    ProblemNlp<'a, 'p, M, N, K, NE, S>
+{
     /// The NLP of `evaluator`'s method and problem: every constraint row, values alone where the
     /// solver asks for no derivatives when they match the derivative passes bit for bit, no
     /// observer.
-    pub fn new(evaluator: &'a mut Evaluator<'p, M, N, K, NE>) -> Self {
+    pub fn new(evaluator: &'a mut Evaluator<'p, M, N, K, NE, S>) -> Self {
         Self { evaluator, screened: false, lazy: true, observer: None }
     }
 
@@ -83,7 +86,9 @@ impl<'a, 'p, M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: 
     }
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Nlp for ProblemNlp<'_, '_, M, N, K, NE> {
+impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Nlp
+    for ProblemNlp<'_, '_, M, N, K, NE, S>
+{
     fn dimension(&self) -> usize {
         self.evaluator.decision().len()
     }

@@ -13,6 +13,7 @@ use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::problem::Problem;
 use crate::problem::RandomConfig;
+use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
 use rand::{Rng, RngExt, SeedableRng};
@@ -27,8 +28,8 @@ pub fn path_rng(seed: u64, index: u64) -> ChaCha8Rng {
 }
 
 /// Draws one decision vector (not checked for feasibility).
-pub fn draw<M, R, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn draw<M, S: Sensor, R, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     decision: &Decision<K>,
     settings: &RandomConfig,
     rng: &mut R,
@@ -70,8 +71,8 @@ where
 
 /// Draws decision vectors until one is strictly feasible (every `g <= 0`); `Err` after
 /// `settings.max_attempts` draws.
-pub fn random_feasible<M, R, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
+pub fn random_feasible<M, S: Sensor, R, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
     decision: &Decision<K>,
     settings: &RandomConfig,
     rng: &mut R,
@@ -92,7 +93,7 @@ where
     let feasible = |traj: &Trajectory<f64, N, K, NE>, g: &mut Vec<f64>| {
         problem.constraints(traj, g);
         g.iter().all(|v| *v <= 1e-9)
-            && traj.state.iter().all(|q| problem.info.sensor.clearance(&SVector::from([q[0], q[1]])) > 1e-6)
+            && traj.state.iter().all(|q| problem.info.sensor.clearance(&problem.model.pose_of_state(q)) > 1e-6)
     };
     for _ in 0..settings.max_attempts {
         let x = draw(problem, decision, settings, rng);

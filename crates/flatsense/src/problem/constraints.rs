@@ -5,6 +5,7 @@
 use super::Problem;
 use crate::Real;
 use crate::model::FlatSystem;
+use crate::sensor::Sensor;
 use crate::timing::TimingLaw;
 use crate::trajectory::{PartialTrajectory, Trajectory};
 
@@ -25,7 +26,7 @@ pub enum ConstraintKind {
     CurveLength,
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
     /// The constraints `g <= 0` of Problem 1 (in constraint units), at every half-step sample
     /// `t = j dT / 2` (the measurement times and the RK4 midpoints, i.e. every input the robot
     /// receives), in the order of [`Problem::constraint_kinds`]. Checking the midpoints too
@@ -79,9 +80,9 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
     ) -> Option<T> {
         let at = || traj.index_of(sample);
         let value = match kind {
-            // the first two state components are the position (FlatSystem::position_of_eta)
-            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) if c < 2 => {
-                *traj.flat.zeroth.get(sample)?.get(c)?
+            // the position components are the flat output (FlatSystem::flat_output_is_position)
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) if self.flat_slot(c).is_some() => {
+                *traj.flat.zeroth.get(sample)?.get(self.flat_slot(c)?)?
             }
             ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => traj.state[at()?][c],
             ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[at()?][c],
@@ -93,11 +94,21 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
 
     /// Whether a constraint of `kind` reads the states or inputs of its sample (not only the
     /// position or the curve length).
-    pub(crate) fn needs_states(kind: ConstraintKind) -> bool {
-        !matches!(
-            kind,
-            ConstraintKind::StateLower(0 | 1) | ConstraintKind::StateUpper(0 | 1) | ConstraintKind::CurveLength
-        )
+    pub(crate) fn needs_states(&self, kind: ConstraintKind) -> bool {
+        match kind {
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => self.flat_slot(c).is_none(),
+            ConstraintKind::CurveLength => false,
+            _ => true,
+        }
+    }
+
+    /// The flat output that state component `c` is, for a position component of a model whose
+    /// position is its flat output (what a partial trajectory holds at every sample).
+    fn flat_slot(&self, c: usize) -> Option<usize> {
+        if !self.model.flat_output_is_position() {
+            return None;
+        }
+        self.model.position_components().iter().position(|&p| p == c)
     }
 
     /// `g = bound - value` or `value - bound` for the bound `kind` puts on `value`.

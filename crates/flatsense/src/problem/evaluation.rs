@@ -6,6 +6,7 @@ use crate::error::Error;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
+use crate::sensor::Sensor;
 use crate::timing::TimingLaw;
 use crate::trajectory::Trajectory;
 use std::collections::BTreeMap;
@@ -60,7 +61,7 @@ pub struct Evaluation {
     pub positions: Vec<[f64; 2]>,
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
     /// Evaluates every method's Gramian and the constraints along the path with control points
     /// `points` (letter Problem 1 at a given point). `Err` only when the path cannot be sampled
     /// (control points that do not fit, a flatness singularity); a Gramian that cannot be computed

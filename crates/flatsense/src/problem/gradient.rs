@@ -9,11 +9,12 @@ use crate::gramian::{CoefficientSensitivities, Method};
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum_with_gradient};
 use crate::real::Grad;
+use crate::sensor::Sensor;
 use crate::timing::TimingLaw;
 use crate::trajectory::{PartialTrajectory, Trajectory};
 use nalgebra::SVector;
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
     /// Whether [`Self::partial_objective_gradient`] serves `method`: the `as-fl*` Gramians of a
     /// model whose position is its flat output read only the positions and the end points.
     pub(crate) fn reads_positions_only(&self, method: Method) -> bool {

@@ -23,7 +23,8 @@ use crate::gramian::{GramianError, Information, Method};
 use crate::horizon::Horizon;
 use crate::linalg::wrap_angle;
 use crate::model::FlatSystem;
-use crate::sensor::RangeSensor;
+use crate::model::check_model;
+use crate::sensor::{BuiltinSensor, Sensed, Sensor};
 use crate::spline::BSpline;
 use crate::timing::TimingLaw;
 use crate::trajectory::{Sampler, Trajectory};
@@ -37,13 +38,13 @@ pub const MAX_COORDINATE: f64 = 1e9;
 /// A path is called feasible when every constraint holds to this tolerance (constraint units).
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
 
-/// Letter Problem 1 for robot `M` (see the module doc).
+/// Letter Problem 1 for robot `M` measured by sensor `S` (see the module doc).
 #[derive(Debug, Clone)]
-pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
+pub struct Problem<M, const N: usize, const K: usize, const NE: usize, S = BuiltinSensor> {
     /// the robot
     pub model: M,
     /// sensor and priors
-    pub info: Information<N, NE>,
+    pub info: Information<N, NE, S>,
     /// the spline basis
     pub spline: BSpline,
     /// the timing law
@@ -64,7 +65,8 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize> {
     pub(crate) pattern: Vec<(usize, usize)>,
     /// `(column of A, variable of (q, u))` pairs with possibly non-zero second derivatives of `f`
     pub(crate) curvature: Vec<(usize, usize)>,
-    /// whether the position is linear in `eta` (then `as-fl*` gradients use the reverse quadrature)
+    /// whether the sensor reads the position only and the position is linear in `eta` (then
+    /// `as-fl*` gradients use the reverse quadrature)
     pub(crate) position_linear: bool,
     /// the scenario's `[solver]` settings
     pub solver: SolverConfig,
@@ -88,17 +90,38 @@ fn bounds_of(map: &BTreeMap<String, [f64; 2]>, names: &[&str], table: &str) -> R
         .collect()
 }
 
-impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE> {
+impl<M, S, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+{
     /// Problem 1 for `model`, measured by `sensor` (sampled every `spec.step`), as `spec` says;
     /// every derived quantity (the sparsity of `A = df/dq`, the second derivatives the `as`
-    /// gradient needs, whether the position is linear in `eta`) is computed here.
-    pub fn new(model: M, sensor: RangeSensor, spec: ProblemSpec) -> Result<Self, Error> {
+    /// gradient needs, whether the sensed position is linear in `eta`) is computed here. The
+    /// model's declaration is checked against its maps ([`check_model`]), and the sensor against
+    /// the model and the start.
+    pub fn new(model: M, sensor: S, spec: ProblemSpec) -> Result<Self, Error> {
+        check_model(&model)?;
+        if sensor.reads_heading() && model.heading_component().is_none() {
+            let message =
+                format!("= \"{}\" needs a heading, and the {} robot declares none", sensor.name(), model.name());
+            return Err(invalid("sensor.kind", message));
+        }
         let horizon = Horizon::new(spec.duration, spec.step);
+        let q0 = &spec.initial_state;
+        let start = (q0.len() == N).then(|| model.pose_of_state(&SVector::<f64, N>::from_iterator(q0.iter().copied())));
+        let position_linear = matches!(Sensed::of(&model, &sensor), Sensed::Position(_)) && position_is_linear(&model);
         let info = Information::new(sensor, &spec.initial_covariance, &spec.extended_prior_variances)
             .ok_or_else(|| invalid("estimation.initial_covariance", "is not positive definite".into()))?;
-        let q0 = &spec.initial_state;
         if q0.len() != N {
             return Err(invalid("estimation.initial_state", format!("has {} components, expected {N}", q0.len())));
+        }
+        if let Some(pose) = start
+            && !info.sensor.defined_at(&pose)
+        {
+            let message =
+                format!("= {q0:?} puts the robot where the {} sensor is undefined (on a marker)", info.sensor.name());
+            return Err(invalid("estimation.initial_state", message));
         }
         let pattern = dynamics_pattern(&model);
         let curvature = dynamics_curvature_pattern(&model, &pattern);
@@ -114,7 +137,7 @@ impl<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize> P
             singularity_margin: spec.singularity_margin,
             pattern,
             curvature,
-            position_linear: position_is_linear(&model),
+            position_linear,
             solver: spec.solver,
             random: spec.random,
             model,

@@ -1,15 +1,20 @@
-//! The scenario as the inputs of [`Problem::new`](crate::problem::Problem::new): the range sensor
-//! and the [`ProblemSpec`] (the model is chosen by [`crate::AnyProblem::from_scenario`]).
+//! The scenario as the inputs of [`Problem::new`](crate::problem::Problem::new): the sensor and
+//! the [`ProblemSpec`] (the model is chosen by [`crate::AnyProblem::from_scenario`]).
 
-use super::Scenario;
+use super::{Scenario, SensorKind};
 use crate::error::Error;
 use crate::problem::ProblemSpec;
-use crate::sensor::RangeSensor;
+use crate::sensor::{BearingSensor, BuiltinSensor, PositionSensor, RangeSensor};
 
 impl Scenario {
-    /// The range sensor of `[sensor]`, sampled every `horizon.step`.
-    pub fn range_sensor(&self) -> Result<RangeSensor, Error> {
-        Ok(RangeSensor::new(self.sensor.markers.clone(), self.noise_covariance(), self.horizon.step)?)
+    /// The sensor of `[sensor]` (its `kind`), sampled every `horizon.step`.
+    pub fn sensor(&self) -> Result<BuiltinSensor, Error> {
+        let (markers, noise, dt) = (self.sensor.markers.clone(), self.noise_covariance(), self.horizon.step);
+        Ok(match self.sensor.kind {
+            SensorKind::Range => RangeSensor::new(markers, noise, dt)?.into(),
+            SensorKind::Bearing => BearingSensor::new(markers, noise, dt)?.into(),
+            SensorKind::Position => PositionSensor::new(noise, dt)?.into(),
+        })
     }
 
     /// Everything else Problem 1 needs: the priors, bounds, spline, timing, horizon and settings.

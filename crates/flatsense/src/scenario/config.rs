@@ -1,9 +1,10 @@
 //! The scenario schema: one serde struct per TOML table, with the defaults of the optional tables.
 
+use crate::sensor::NoiseCovariance;
 use std::collections::BTreeMap;
 
 use crate::experiment::PathMethod;
-use crate::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use crate::model::{Car, FlatSystem, PlanarQuadrotor, Unicycle};
 use crate::problem::{RandomConfig, SolverConfig};
 use crate::timing::TimingLaw;
 use nalgebra::DMatrix;
@@ -27,7 +28,7 @@ pub struct Scenario {
     pub name: String,
     /// The robot model and its physical parameters (`[robot]`).
     pub robot: RobotConfig,
-    /// The range sensor (`[sensor]`).
+    /// The sensor (`[sensor]`).
     pub sensor: SensorConfig,
     /// The nominal initial state and its prior (`[estimation]`).
     pub estimation: EstimationConfig,
@@ -69,6 +70,12 @@ pub enum RobotConfig {
         /// Gravitational acceleration g (m/s^2), default 9.81 (DESIGN.md sec. 3 decision).
         gravity: f64,
     },
+    /// The kinematic car with steering: `q = (x, y, theta, phi)`, `u = (v, phi_dot)`
+    /// ([`crate::model::Car`]).
+    Car {
+        /// Wheelbase l (m), default 0.5.
+        wheelbase: f64,
+    },
 }
 
 /// Default quadrotor mass (kg), DESIGN.md sec. 3 decision.
@@ -90,6 +97,8 @@ struct RawRobot {
     inertia: Option<f64>,
     /// Quadrotor gravitational acceleration (m/s^2).
     gravity: Option<f64>,
+    /// Car wheelbase (m).
+    wheelbase: Option<f64>,
 }
 
 /// The values of `robot.kind`.
@@ -100,26 +109,33 @@ enum RobotKind {
     Unicycle,
     /// `kind = "planar_quadrotor"`.
     PlanarQuadrotor,
+    /// `kind = "car"`.
+    Car,
 }
 
 impl TryFrom<RawRobot> for RobotConfig {
     type Error = String;
 
     fn try_from(raw: RawRobot) -> Result<Self, String> {
-        match raw.kind {
-            RobotKind::Unicycle => {
-                let given = [("mass", raw.mass), ("inertia", raw.inertia), ("gravity", raw.gravity)];
-                match given.iter().find(|(_, value)| value.is_some()) {
-                    Some((key, _)) => Err(format!("robot.{key} is not a parameter of kind = \"unicycle\"")),
-                    None => Ok(Self::Unicycle),
-                }
-            }
-            RobotKind::PlanarQuadrotor => Ok(Self::PlanarQuadrotor {
+        let given =
+            [("mass", raw.mass), ("inertia", raw.inertia), ("gravity", raw.gravity), ("wheelbase", raw.wheelbase)];
+        let (kind, parameters): (&str, &[&str]) = match raw.kind {
+            RobotKind::Unicycle => ("unicycle", &[]),
+            RobotKind::PlanarQuadrotor => ("planar_quadrotor", &["mass", "inertia", "gravity"]),
+            RobotKind::Car => ("car", &["wheelbase"]),
+        };
+        if let Some((key, _)) = given.iter().find(|(key, value)| value.is_some() && !parameters.contains(key)) {
+            return Err(format!("robot.{key} is not a parameter of kind = \"{kind}\""));
+        }
+        Ok(match raw.kind {
+            RobotKind::Unicycle => Self::Unicycle,
+            RobotKind::PlanarQuadrotor => Self::PlanarQuadrotor {
                 mass: raw.mass.unwrap_or(DEFAULT_MASS),
                 inertia: raw.inertia.unwrap_or(DEFAULT_INERTIA),
                 gravity: raw.gravity.unwrap_or(DEFAULT_GRAVITY),
-            }),
-        }
+            },
+            RobotKind::Car => Self::Car { wheelbase: raw.wheelbase.unwrap_or(Car::default().wheelbase) },
+        })
     }
 }
 
@@ -129,6 +145,7 @@ impl RobotConfig {
         match self {
             Self::Unicycle => "unicycle",
             Self::PlanarQuadrotor { .. } => "planar_quadrotor",
+            Self::Car { .. } => "car",
         }
     }
 
@@ -137,6 +154,7 @@ impl RobotConfig {
         match self {
             Self::Unicycle => Unicycle.state_names(),
             Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().state_names(),
+            Self::Car { .. } => Car::default().state_names(),
         }
     }
 
@@ -145,6 +163,7 @@ impl RobotConfig {
         match self {
             Self::Unicycle => Unicycle.input_names(),
             Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().input_names(),
+            Self::Car { .. } => Car::default().input_names(),
         }
     }
 
@@ -153,6 +172,7 @@ impl RobotConfig {
         match self {
             Self::Unicycle => Unicycle.extended_names(),
             Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().extended_names(),
+            Self::Car { .. } => Car::default().extended_names(),
         }
     }
 
@@ -161,7 +181,7 @@ impl RobotConfig {
         self.state_names().len()
     }
 
-    /// Input dimension m (2 for both robots).
+    /// Input dimension m (2 for every built-in robot).
     pub fn input_dim(&self) -> usize {
         self.input_names().len()
     }
@@ -176,19 +196,65 @@ impl RobotConfig {
         match self {
             Self::Unicycle => Unicycle.relative_degree(),
             Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().relative_degree(),
+            Self::Car { .. } => Car::default().relative_degree(),
         }
     }
 }
 
-/// The range sensor: one range to each marker (DESIGN.md sec. 3).
+/// What the sensor measures (`[sensor] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// one range to each marker, m (the letter's sensor)
+    #[default]
+    Range,
+    /// the bearing of each marker in the robot's frame, rad
+    Bearing,
+    /// the planar position `(x, y)`, m
+    Position,
+}
+
+impl SensorKind {
+    /// The kind's name in scenarios.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::Range => "range",
+            SensorKind::Bearing => "bearing",
+            SensorKind::Position => "position",
+        }
+    }
+
+    /// Whether the kind measures markers.
+    pub fn uses_markers(self) -> bool {
+        self != SensorKind::Position
+    }
+
+    fn is_range(&self) -> bool {
+        *self == SensorKind::Range
+    }
+}
+
+/// The sensor (DESIGN.md sec. 3): ranges or bearings to markers, or the position.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
-    /// Marker positions `(x, y)` (m); their count is the output dimension p.
-    #[serde(deserialize_with = "super::pairs::markers")]
+    /// What is measured; `range` when omitted (and then not written out, so that a range
+    /// scenario reads, writes and hashes as it did before the kind existed).
+    #[serde(default, skip_serializing_if = "SensorKind::is_range")]
+    pub kind: SensorKind,
+    /// Marker positions `(x, y)` (m); their count is the output dimension p of a range or
+    /// bearing sensor; none for a position sensor.
+    #[serde(default, deserialize_with = "super::pairs::markers", skip_serializing_if = "Vec::is_empty")]
     pub markers: Vec<[f64; 2]>,
-    /// Range noise covariance R (m^2), p x p.
+    /// Noise covariance R per sample, p x p (m^2 for ranges and positions, rad^2 for bearings).
     pub noise_covariance: Covariance,
+}
+
+impl SensorConfig {
+    /// The number of measurements per sample `p`.
+    pub fn measurements(&self) -> usize {
+        if self.kind.uses_markers() { self.markers.len() } else { 2 }
+    }
 }
 
 /// A covariance matrix, written either in full or by its diagonal.
@@ -302,10 +368,13 @@ impl Default for ExperimentConfig {
 }
 
 impl Scenario {
-    /// Range noise covariance R (m^2), p x p with p the number of markers.
-    pub fn noise_covariance(&self) -> DMatrix<f64> {
-        let p = self.sensor.markers.len();
-        self.sensor.noise_covariance.to_matrix(p)
+    /// The sensor's noise covariance R per sample, p x p, a diagonal kept diagonal.
+    pub fn noise_covariance(&self) -> NoiseCovariance {
+        let p = self.sensor.measurements();
+        match &self.sensor.noise_covariance {
+            Covariance::Diagonal { diagonal } => NoiseCovariance::Diagonal(diagonal.clone()),
+            full => NoiseCovariance::Full(full.to_matrix(p)),
+        }
     }
 
     /// Prior covariance P0 of the initial state (squared state units), n x n.
@@ -324,10 +393,10 @@ impl Scenario {
     }
 
     /// The robot's default number of paths: 100 for the unicycle, 10 for the quadrotor
-    /// (letter Sec. IV).
+    /// (letter Sec. IV), 100 for the car.
     pub fn default_paths(&self) -> usize {
         match self.robot {
-            RobotConfig::Unicycle => 100,
+            RobotConfig::Unicycle | RobotConfig::Car { .. } => 100,
             RobotConfig::PlanarQuadrotor { .. } => 10,
         }
     }

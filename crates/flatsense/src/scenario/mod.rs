@@ -29,7 +29,7 @@ mod validate;
 pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};
 pub use config::{
     BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig, ExperimentConfig, HorizonConfig,
-    InformationConfig, METHOD_NAMES, RobotConfig, Scenario, SensorConfig, SplineConfig,
+    InformationConfig, METHOD_NAMES, RobotConfig, Scenario, SensorConfig, SensorKind, SplineConfig,
 };
 pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
 pub use limits::{
@@ -39,7 +39,7 @@ pub use limits::{
 pub use validate::MARKER_TOLERANCE;
 
 /// Names accepted by [`Scenario::builtin`] and [`Scenario::load`].
-pub const BUILTIN_NAMES: [&str; 2] = ["unicycle", "quadrotor"];
+pub const BUILTIN_NAMES: [&str; 5] = ["unicycle", "quadrotor", "car", "unicycle-bearing", "quadrotor-position"];
 
 /// Why a scenario could not be read or is not valid.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -118,11 +118,14 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The TOML text of a shipped scenario (`"unicycle"` or `"quadrotor"`, see [`BUILTIN_NAMES`]).
+    /// The TOML text of a shipped scenario (see [`BUILTIN_NAMES`]).
     pub fn builtin(name: &str) -> Option<&'static str> {
         match name {
             "unicycle" => Some(include_str!("../../../../scenarios/unicycle.toml")),
             "quadrotor" => Some(include_str!("../../../../scenarios/quadrotor.toml")),
+            "car" => Some(include_str!("../../../../scenarios/car.toml")),
+            "unicycle-bearing" => Some(include_str!("../../../../scenarios/unicycle-bearing.toml")),
+            "quadrotor-position" => Some(include_str!("../../../../scenarios/quadrotor-position.toml")),
             _ => None,
         }
     }

@@ -7,6 +7,7 @@ use super::checks::{
 };
 use super::{MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
 use crate::timing::TimingLaw;
+use std::f64::consts::FRAC_PI_2;
 
 /// Distance (m) under which a point lies on a marker, where the range Jacobian is undefined
 /// (DESIGN.md sec. 3); two markers closer than this coincide.
@@ -48,6 +49,9 @@ impl Scenario {
             finite("robot.inertia", inertia)?;
             finite("robot.gravity", gravity)?;
         }
+        if let RobotConfig::Car { wheelbase } = self.robot {
+            finite("robot.wheelbase", wheelbase)?;
+        }
         for (i, marker) in self.sensor.markers.iter().enumerate() {
             finite_all(&format!("sensor.markers[{i}]"), marker)?;
         }
@@ -81,19 +85,42 @@ impl Scenario {
         scalars.iter().try_for_each(|&(field, value)| finite(field, value))
     }
 
-    /// Physical parameters are positive.
+    /// Physical parameters are positive; the car's steering bounds stay inside `(-pi/2, pi/2)`,
+    /// where `tan(phi)` is finite.
     fn check_robot(&self) -> Check {
         if let RobotConfig::PlanarQuadrotor { mass, inertia, gravity } = self.robot {
             positive("robot.mass", mass)?;
             positive("robot.inertia", inertia)?;
             positive("robot.gravity", gravity)?;
         }
+        if let RobotConfig::Car { wheelbase } = self.robot {
+            positive("robot.wheelbase", wheelbase)?;
+            if let Some(&[lower, upper]) = self.bounds.state.get("phi")
+                && !(lower > -FRAC_PI_2 && upper < FRAC_PI_2)
+            {
+                let message = format!(
+                    "= [{lower}, {upper}] reaches or passes pi/2 = {FRAC_PI_2} rad in magnitude, where the car's \
+                     curvature tan(phi) / l is infinite"
+                );
+                return Err(invalid("bounds.state.phi", message));
+            }
+        }
         Ok(())
     }
 
-    /// At least one marker, no two coinciding, and R is a p x p covariance.
+    /// A range or bearing sensor has at least one marker, no two coinciding; a position sensor
+    /// none; R is a p x p covariance.
     fn check_sensor(&self) -> Check {
         let markers = &self.sensor.markers;
+        let kind = self.sensor.kind;
+        if !kind.uses_markers() {
+            if !markers.is_empty() {
+                let message = format!("has {} markers: a {} sensor measures none", markers.len(), kind.name());
+                return Err(invalid("sensor.markers", message));
+            }
+            let noise = &self.sensor.noise_covariance;
+            return check_covariance("sensor.noise_covariance", noise, 2, "one per position component (x, y)");
+        }
         if markers.is_empty() {
             return Err(invalid("sensor.markers", "is empty: at least one marker is needed"));
         }
@@ -168,9 +195,10 @@ impl Scenario {
             if distance([x, y], marker) < MARKER_TOLERANCE {
                 let message = format!(
                     "starts at {} within {MARKER_TOLERANCE:e} m of sensor.markers[{i}] = {}: \
-                     the range Jacobian is undefined on a marker",
+                     the {} Jacobian is undefined on a marker",
                     point([x, y]),
-                    point(marker)
+                    point(marker),
+                    self.sensor.kind.name()
                 );
                 return Err(invalid("estimation.initial_state", message));
             }

@@ -77,8 +77,8 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> Default for Parti
 pub trait FlatPath<T, const N: usize, const K: usize, const NE: usize> {
     /// the horizon sampled
     fn horizon(&self) -> &Horizon;
-    /// the planar position at half-step sample `j`
-    fn position(&self, j: usize) -> SVector<T, 2>;
+    /// the planar position at half-step sample `j`, the state components `components`
+    fn position(&self, j: usize, components: [usize; 2]) -> SVector<T, 2>;
     /// the Brunovsky state at half-step sample `j` (`None` if not sampled)
     fn eta_at(&self, j: usize) -> Option<SVector<T, NE>>;
     /// the flat input `xi^(r)` at half-step sample `j` (`None` if not sampled)
@@ -95,8 +95,8 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> FlatPath<T, N, K,
     fn horizon(&self) -> &Horizon {
         &self.horizon
     }
-    fn position(&self, j: usize) -> SVector<T, 2> {
-        SVector::from_fn(|d, _| self.state[j][d])
+    fn position(&self, j: usize, components: [usize; 2]) -> SVector<T, 2> {
+        SVector::from_fn(|d, _| self.state[j][components[d]])
     }
     fn eta_at(&self, j: usize) -> Option<SVector<T, NE>> {
         (j < self.len()).then(|| self.eta(j))
@@ -116,7 +116,7 @@ impl<T: Real, const N: usize, const K: usize, const NE: usize> FlatPath<T, N, K,
         &self.horizon
     }
     /// The flat output (the position, [`crate::model::FlatSystem::flat_output_is_position`]).
-    fn position(&self, j: usize) -> SVector<T, 2> {
+    fn position(&self, j: usize, _components: [usize; 2]) -> SVector<T, 2> {
         SVector::from_fn(|d, _| self.flat.zeroth[j][d])
     }
     fn eta_at(&self, j: usize) -> Option<SVector<T, NE>> {

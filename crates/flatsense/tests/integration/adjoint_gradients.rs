@@ -1,6 +1,7 @@
 //! The reverse-mode objective gradients (adjoint of the information ODE for `as`, reverse
 //! quadrature for `as-fl*`, `Problem::objective_gradient`) equal forward-mode automatic
-//! differentiation through the whole Gramian computation, for both robots and every method, on
+//! differentiation through the whole Gramian computation, for every shipped scenario (each robot,
+//! each sensor) and every method, on
 //! seeded random feasible paths. The quadrotor's uniform law puts its knots (t = 2.5, 5, 7.5 s) on
 //! samples, so the left limits of the inputs are exercised too.
 
@@ -16,7 +17,8 @@ use flatsense::scenario::Scenario;
 use flatsense::trajectory::Trajectory;
 use flatsense::with_problem;
 
-/// Width of the dual numbers (at least the decision vector's length: 8 unicycle, 10 quadrotor).
+/// Width of the dual numbers (at least the decision vector's length: 8 unicycle, 10 quadrotor and
+/// car).
 const W: usize = 10;
 
 fn compare<M, const N: usize, const K: usize, const NE: usize>(
@@ -71,7 +73,7 @@ fn compare<M, const N: usize, const K: usize, const NE: usize>(
 
 #[test]
 fn reverse_gradients_equal_forward_mode() {
-    for name in ["unicycle", "quadrotor"] {
+    for name in flatsense::scenario::BUILTIN_NAMES {
         let scenario = Scenario::load(name).unwrap();
         let problem = AnyProblem::from_scenario(&scenario).unwrap();
         with_problem!(&problem, |p| compare(name, p, &scenario));

@@ -3,7 +3,7 @@
 
 use flatsense::AnyProblem;
 use flatsense::Real;
-use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::model::{Car, FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::Problem;
 use flatsense::scenario::Scenario;
 use nalgebra::{SMatrix, SVector};
@@ -60,6 +60,36 @@ pub fn quadrotor_extended(r: &mut ChaCha8Rng) -> SVector<f64, 8> {
     ])
 }
 
+/// A car flat state `(x, y, x', y', x'', y'')` with speed in `[0.3, 2]` m/s and a curvature
+/// within the steering range (`|phi| < 1.2 rad`).
+pub fn car_eta(r: &mut ChaCha8Rng) -> SVector<f64, 6> {
+    let (speed, heading) = (uniform(r, 0.3, 2.0), uniform(r, -PI, PI));
+    let (s, c) = heading.sin_cos();
+    let (along, curvature) = (uniform(r, -1.0, 1.0), uniform(r, -1.5, 1.5));
+    // xi'' = a (c, s) + v^2 k (-s, c)
+    let turn = speed * speed * curvature;
+    SVector::from([
+        uniform(r, 0.0, 15.0),
+        uniform(r, 0.0, 15.0),
+        speed * c,
+        speed * s,
+        along * c - turn * s,
+        along * s + turn * c,
+    ])
+}
+
+/// A car extended state `(x, y, theta, phi, v, a)` with `|phi| < 1.2 rad` and `v > 0`.
+pub fn car_extended(r: &mut ChaCha8Rng) -> SVector<f64, 6> {
+    SVector::from([
+        uniform(r, 0.0, 15.0),
+        uniform(r, 0.0, 15.0),
+        uniform(r, -3.1, 3.1),
+        uniform(r, -1.2, 1.2),
+        uniform(r, 0.3, 2.0),
+        uniform(r, -1.0, 1.0),
+    ])
+}
+
 /// Central differences of `f` at `x`: column `j` is `(f(x + h_j e_j) - f(x - h_j e_j)) / (2 h_j)`
 /// with `h_j = h max(1, |x_j|)`.
 pub fn central_jacobian<const A: usize, const B: usize>(
@@ -87,7 +117,7 @@ pub fn relative_difference<const R: usize, const C: usize>(a: &SMatrix<f64, R, C
 pub fn unicycle_problem() -> Problem<Unicycle, 3, 2, 4> {
     match AnyProblem::from_scenario(&Scenario::load("unicycle").expect("shipped scenario")).expect("valid") {
         AnyProblem::Unicycle(p) => p,
-        AnyProblem::PlanarQuadrotor(_) => panic!("the unicycle scenario builds a unicycle"),
+        _ => panic!("the unicycle scenario builds a unicycle"),
     }
 }
 
@@ -95,8 +125,46 @@ pub fn unicycle_problem() -> Problem<Unicycle, 3, 2, 4> {
 pub fn quadrotor_problem() -> Problem<PlanarQuadrotor, 6, 2, 8> {
     match AnyProblem::from_scenario(&Scenario::load("quadrotor").expect("shipped scenario")).expect("valid") {
         AnyProblem::PlanarQuadrotor(p) => p,
-        AnyProblem::Unicycle(_) => panic!("the quadrotor scenario builds a quadrotor"),
+        _ => panic!("the quadrotor scenario builds a quadrotor"),
     }
+}
+
+/// The shipped car scenario's problem.
+pub fn car_problem() -> Problem<Car, 4, 2, 6> {
+    match AnyProblem::from_scenario(&Scenario::load("car").expect("shipped scenario")).expect("valid") {
+        AnyProblem::Car(p) => p,
+        _ => panic!("the car scenario builds a car"),
+    }
+}
+
+/// The shipped bearing scenario's problem (the unicycle seeing two markers).
+pub fn unicycle_bearing_problem() -> Problem<Unicycle, 3, 2, 4> {
+    match AnyProblem::from_scenario(&Scenario::load("unicycle-bearing").expect("shipped scenario")).expect("valid") {
+        AnyProblem::Unicycle(p) => p,
+        _ => panic!("the bearing scenario builds a unicycle"),
+    }
+}
+
+/// The shipped position-sensor scenario's problem (the quadrotor).
+pub fn quadrotor_position_problem() -> Problem<PlanarQuadrotor, 6, 2, 8> {
+    match AnyProblem::from_scenario(&Scenario::load("quadrotor-position").expect("shipped scenario")).expect("valid") {
+        AnyProblem::PlanarQuadrotor(p) => p,
+        _ => panic!("the position scenario builds a quadrotor"),
+    }
+}
+
+/// The control points of the seeded random feasible start `index` of `problem` (the planner's
+/// initial guess), for robots without a hand-made test path.
+pub fn random_start<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    index: u64,
+) -> Vec<SVector<f64, K>>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let x = flatsense::plan::initial_decision(problem, flatsense::InitialGuess::Random { seed: 1, index })
+        .expect("a random feasible start");
+    flatsense::plan::Evaluator::new(problem, flatsense::Method::As).control_points(&x)
 }
 
 /// A feasible unicycle path from `q0 = (14, 1, -pi)`: `P1` is the start, `P2` lies on the heading

@@ -32,7 +32,7 @@ use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::Problem;
 use flatsense::scenario::Scenario;
-use flatsense::sensor::RangeSensor;
+use flatsense::sensor::{NoiseCovariance, RangeSensor, Sensor};
 use flatsense::spline::BSpline;
 use flatsense::trajectory::{Sampler, Trajectory};
 use nalgebra::{DMatrix, DVector, SVector};
@@ -93,9 +93,10 @@ fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) 
 fn scale_noise<M, const N: usize, const K: usize, const NE: usize>(problem: &mut Problem<M, N, K, NE>, factor: f64) {
     problem.info.prior /= factor;
     problem.info.extended_prior /= factor;
-    let r = problem.info.sensor.covariance() * factor;
+    let r = problem.info.sensor.noise().covariance().to_matrix() * factor;
     let markers = problem.info.sensor.markers().to_vec();
-    problem.info.sensor = RangeSensor::new(markers, r, problem.horizon.step).expect("scaled sensor");
+    let sensor = RangeSensor::new(markers, NoiseCovariance::Full(r), problem.horizon.step).expect("scaled sensor");
+    problem.info.sensor = sensor.into();
 }
 
 /// Largest `|q(t_i) - q_plan(t_i)|` of the executed plan (all components).
@@ -121,7 +122,7 @@ fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
     for run in 0..RUNS {
         let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
         let q_hat0 = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
-        let z = measurements(&problem.info.sensor, &truth, &mut rng).expect("R is SPD");
+        let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
         for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
             let result = run_estimator(kind, &setup, traj, &truth, &z, &q_hat0);
             let result = result.unwrap_or_else(|e| panic!("{kind} run {run}: {e}"));
@@ -217,12 +218,12 @@ fn execution_of_the_example_paths_handles_the_knots() {
 #[test]
 fn measurement_noise_is_seeded_and_has_covariance_r() {
     let r = DMatrix::from_row_slice(2, 2, &[0.1, 0.04, 0.04, 0.2]);
-    let sensor = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], r.clone(), 0.1).unwrap();
+    let sensor = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], NoiseCovariance::Full(r.clone()), 0.1).unwrap();
     let truth = vec![SVector::from([3.0, 4.0, 0.0]); 20001];
-    let z = measurements(&sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
-    assert_eq!(z, measurements(&sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3)).unwrap());
+    let z = measurements(&Unicycle, &sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3));
+    assert_eq!(z, measurements(&Unicycle, &sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3)));
     assert_eq!(z.len(), truth.len() - 1);
-    let h = sensor.measure(&SVector::from([3.0, 4.0]));
+    let h = sensor.measure(&SVector::from([3.0, 4.0, 0.0]));
     let mut covariance = DMatrix::<f64>::zeros(2, 2);
     for zi in &z {
         let w = zi - &h;
@@ -238,7 +239,7 @@ fn broken_run_inputs_are_errors_not_nans() {
     let (problem, traj) = unicycle();
     let setup = crate::common::filter_setup(&problem);
     let truth = execute(&problem.model, &traj);
-    let mut z = measurements(&problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    let mut z = measurements(&problem.model, &problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(5));
     let q0 = problem.initial_state;
     for kind in EstimatorKind::ALL {
         let short = run_estimator(kind, &setup, &traj, &truth, &z[1..], &q0);

@@ -3,13 +3,13 @@
 //! inputs integrated through `q' = f(q, u)` reproduce the planned states as `dT -> 0`.
 
 use crate::common::{
-    QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rk4_step, rng, rows,
-    sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
+    QUADROTOR_PATH, UNICYCLE_PATH, car_eta, car_extended, points, quadrotor_eta, quadrotor_extended, quadrotor_problem,
+    rk4_step, rng, rows, sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
 use approx::assert_relative_eq;
 use flatsense::horizon::Horizon;
 use flatsense::linalg::wrap_angle;
-use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::model::{Car, FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::spline::BSpline;
 use flatsense::timing::TimingLaw;
 use flatsense::trajectory::{Sampler, Trajectory};
@@ -52,8 +52,14 @@ fn check_round_trips<M, const N: usize, const K: usize, const NE: usize>(
 }
 
 #[test]
-fn both_robots_sense_their_flat_output() {
+fn the_built_in_robots_sense_their_flat_output() {
     assert!(Unicycle.flat_output_is_position() && PlanarQuadrotor::default().flat_output_is_position());
+    assert!(Car::default().flat_output_is_position());
+}
+
+#[test]
+fn car_flatness_maps_are_inverse() {
+    check_round_trips(&Car::default(), &mut rng(13), car_eta, car_extended);
 }
 
 #[test]

@@ -2,8 +2,10 @@
 //! every constraint, through dual control points against Richardson-extrapolated central
 //! differences of the `f64` pipeline, for both robots (DESIGN.md section 8).
 
-use crate::common::unicycle_problem;
 use crate::common::{QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem};
+use crate::common::{
+    car_problem, quadrotor_position_problem, random_start, unicycle_bearing_problem, unicycle_problem,
+};
 use flatsense::Real;
 use flatsense::gramian::Method;
 use flatsense::model::FlatSystem;
@@ -109,4 +111,12 @@ fn check_gradients<M, const N: usize, const K: usize, const NE: usize, const W: 
 fn objective_and_constraint_gradients_match_finite_differences() {
     check_gradients::<_, 3, 2, 4, 12>(&unicycle_problem(), &points(&UNICYCLE_PATH), 1e-4);
     check_gradients::<_, 6, 2, 8, 16>(&quadrotor_problem(), &points(&QUADROTOR_PATH), 1e-2);
+}
+
+#[test]
+fn car_and_other_sensors_gradients_match_finite_differences() {
+    let car = car_problem();
+    check_gradients::<_, 4, 2, 6, 14>(&car, &random_start(&car, 0), 1e-3);
+    check_gradients::<_, 3, 2, 4, 12>(&unicycle_bearing_problem(), &points(&UNICYCLE_PATH), 1e-4);
+    check_gradients::<_, 6, 2, 8, 16>(&quadrotor_position_problem(), &points(&QUADROTOR_PATH), 1e-2);
 }

@@ -3,12 +3,13 @@
 //! dynamics and decoupling `xi^(r) = Gamma + E u_e` against the physical dynamics.
 
 use crate::common::{
-    QUADROTOR_PATH, UNICYCLE_PATH, central_jacobian, points, quadrotor_eta, quadrotor_extended, quadrotor_problem, rng,
-    unicycle_eta, unicycle_extended, unicycle_problem, uniform,
+    QUADROTOR_PATH, UNICYCLE_PATH, car_eta, car_extended, central_jacobian, points, quadrotor_eta, quadrotor_extended,
+    quadrotor_problem, rng, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
 };
 use flatsense::horizon::Horizon;
 use flatsense::linalg::wrap_angle;
-use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::model::{Car, FlatSystem, PlanarQuadrotor, Unicycle};
+use flatsense::sensor::{Sensor, pose_information};
 use flatsense::spline::BSpline;
 use flatsense::timing::TimingLaw;
 use flatsense::trajectory::{Sampler, Trajectory};
@@ -41,6 +42,13 @@ fn quadrotor_physical(qe: &SVector<f64, 8>, ue: &SVector<f64, 2>) -> SVector<f64
     let q = qe.fixed_rows::<6>(0).into_owned();
     let qd = m.dynamics(&q, &m.physical_input(qe, ue));
     SVector::from([qd[0], qd[1], qd[2], qd[3], qd[4], qd[5], qe[7], ue[0]])
+}
+
+fn car_physical(qe: &SVector<f64, 6>, ue: &SVector<f64, 2>) -> SVector<f64, 6> {
+    let m = Car::default();
+    let q = qe.fixed_rows::<4>(0).into_owned();
+    let qd = m.dynamics(&q, &m.physical_input(qe, ue));
+    SVector::from([qd[0], qd[1], qd[2], qd[3], qe[5], ue[0]])
 }
 
 /// All pointwise checks for one robot at 100 random points.
@@ -113,6 +121,11 @@ fn unicycle_jacobians_match_finite_differences() {
 }
 
 #[test]
+fn car_jacobians_match_finite_differences() {
+    check_model(&Car::default(), &mut rng(25), car_eta, car_extended, car_physical);
+}
+
+#[test]
 fn quadrotor_jacobians_match_finite_differences() {
     check_model(&PlanarQuadrotor::default(), &mut rng(22), quadrotor_eta, quadrotor_extended, quadrotor_physical);
 }
@@ -134,29 +147,30 @@ fn range_gradients_match_finite_differences() {
     let mut r = rng(23);
     let mut checked = 0;
     while checked < 200 {
-        let p = SVector::from([uniform(&mut r, -1.0, 16.0), uniform(&mut r, -1.0, 16.0)]);
+        let p = SVector::from([uniform(&mut r, -1.0, 16.0), uniform(&mut r, -1.0, 16.0), 0.0]);
         if sensor.clearance(&p) < 0.05 {
             continue;
         }
         checked += 1;
         let mut h = SMatrix::<f64, 2, 2>::zeros();
         for i in 0..sensor.len() {
-            let g = sensor.range_gradient(i, &p);
-            let fd = central_jacobian(|p| SVector::from([sensor.range(i, p)]), &p, H).transpose();
+            let g = sensor.gradient(i, &p);
+            let fd = central_jacobian(|p| SVector::from([sensor.measurement(i, p)]), &p, H).transpose();
             assert!((g - fd).amax() < TOL, "range {i} gradient {g} vs {fd}");
-            // a range gradient is the unit vector from the marker
+            // a range gradient is the unit vector from the marker, blind to the heading
             let m = SVector::from(sensor.markers()[i]);
-            assert!((g - (p - m).normalize()).amax() < 1e-14);
-            h.set_row(i, &g.transpose());
+            let position = SVector::from([p[0], p[1]]);
+            assert!((g.fixed_rows::<2>(0) - (position - m).normalize()).amax() < 1e-14 && g[2] == 0.0);
+            h.set_row(i, &g.fixed_rows::<2>(0).transpose());
         }
-        let w = sensor.weight();
-        let w = SMatrix::<f64, 2, 2>::from_fn(|a, b| w[(a, b)]);
+        let r_inv = sensor.noise().covariance().to_matrix().try_inverse().expect("R is regular");
+        let w = SMatrix::<f64, 2, 2>::from_fn(|a, b| r_inv[(a, b)] / problem.horizon.step);
         let expected = h.transpose() * w * h;
-        let got = sensor.position_information(&p).expect("clear of the markers");
+        let got = pose_information(sensor, &SVector::from([p[0], p[1]])).expect("clear of the markers");
         assert!((got - expected).amax() <= 1e-12 * expected.amax(), "H^T W H: {got} vs {expected}");
     }
     // on a marker the Jacobian is undefined: no information, never a NaN
-    assert!(sensor.position_information(&SVector::from([0.0, 5.0])).is_none());
+    assert!(pose_information(sensor, &SVector::from([0.0, 5.0])).is_none());
 }
 
 /// Central differences in time of the sampled `q_e(eta(t))` against `extended_dynamics`, on a
@@ -221,6 +235,18 @@ impl FlatSystem<3, 2, 4> for WrongDecoupling {
     }
     fn extended_names(&self) -> &'static [&'static str] {
         Unicycle.extended_names()
+    }
+    fn state_units(&self) -> &'static [&'static str] {
+        Unicycle.state_units()
+    }
+    fn input_units(&self) -> &'static [&'static str] {
+        Unicycle.input_units()
+    }
+    fn extended_units(&self) -> &'static [&'static str] {
+        Unicycle.extended_units()
+    }
+    fn position_components(&self) -> [usize; 2] {
+        Unicycle.position_components()
     }
     fn dynamics<T: flatsense::Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
         Unicycle.dynamics(q, u)

@@ -14,6 +14,7 @@ mod gramian_identities;
 mod jacobians;
 mod planner;
 mod reproducibility;
+mod robots_and_sensors;
 mod scenario_errors;
 mod scenario_format;
 mod solve_limits;

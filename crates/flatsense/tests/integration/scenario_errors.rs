@@ -124,7 +124,7 @@ fn a_symmetric_matrix_that_is_not_positive_definite_is_rejected() {
 
     let positive = with(unicycle(), "sensor.noise_covariance", matrix(&[&[0.1, 0.05], &[0.05, 0.1]]));
     let accepted = Scenario::from_toml_str(&positive).expect("a full SPD matrix is valid");
-    assert_eq!(accepted.noise_covariance()[(0, 1)], 0.05);
+    assert_eq!(accepted.noise_covariance().to_matrix()[(0, 1)], 0.05);
 }
 
 #[test]
@@ -223,7 +223,7 @@ fn unknown_keys_are_rejected_at_every_level() {
         ("spline.knots", "knots"),
         ("solver.tolerance", "tolerance"),
         ("timing.acceleration", "acceleration"),
-        ("robot.wheelbase", "wheelbase"),
+        ("robot.track_width", "track_width"),
     ];
     for (path, needle) in cases {
         let message = rejection(&with(unicycle(), path, 1.0)).to_string();

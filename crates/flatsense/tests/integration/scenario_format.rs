@@ -10,7 +10,7 @@ fn shipped_scenarios_parse_validate_and_hold_the_letters_values() {
     let unicycle = Scenario::load("unicycle").expect("the unicycle is valid");
     assert_eq!(unicycle.robot, RobotConfig::Unicycle);
     assert_eq!(unicycle.estimation.initial_state, [14.0, 1.0, -std::f64::consts::PI]);
-    assert_eq!(unicycle.noise_covariance(), nalgebra::DMatrix::identity(2, 2) * 0.1);
+    assert_eq!(unicycle.noise_covariance(), flatsense::sensor::NoiseCovariance::Diagonal(vec![0.1, 0.1]));
     assert_eq!(unicycle.initial_covariance().diagonal().as_slice(), [0.1, 0.1, 0.05]);
     assert_eq!(unicycle.extended_prior_variances(), [0.01]);
     assert_eq!(unicycle.timing, TimingLaw::ConstantSpeed { speed: 1.0 });

@@ -1,0 +1,268 @@
+//! The seams for users' robots and sensors: the built-in car and the bearing and position
+//! sensors through the scenario, their bad inputs named, user models whose declaration
+//! disagrees with their maps rejected when the problem is built, and each sensor's measurement
+//! model in the filters (the identities are in `gramian_identities.rs`, `gradients.rs`,
+//! `adjoint_gradients.rs`, `jacobians.rs` and `flat_roundtrip.rs`, over every shipped scenario).
+
+use crate::common::{car_problem, quadrotor_position_problem, unicycle_bearing_problem};
+use crate::scenario_errors::{assert_rejected, unicycle, with};
+use flatsense::estimate::{Estimator, EstimatorKind, execute, measurements, run_estimator};
+use flatsense::model::{FlatSystem, ModelError, Unicycle};
+use flatsense::plan::plan;
+use flatsense::problem::Problem;
+use flatsense::scenario::Scenario;
+use flatsense::sensor::{BearingSensor, NoiseCovariance, Sensor};
+use flatsense::trajectory::Trajectory;
+use flatsense::{AnyProblem, Error, InitialGuess, Method, Real, Status};
+use nalgebra::{SMatrix, SVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use toml::Value;
+
+fn floats(values: &[f64]) -> Value {
+    Value::Array(values.iter().map(|&value| Value::Float(value)).collect())
+}
+
+#[test]
+fn an_unknown_sensor_kind_names_the_kinds() {
+    let text = with(unicycle(), "sensor.kind", "sonar");
+    assert_rejected(&text, &["sonar", "kind", "range", "bearing", "position"]);
+}
+
+#[test]
+fn a_bearing_sensor_refuses_a_start_on_a_marker() {
+    let text = with(unicycle(), "sensor.kind", "bearing");
+    let text = with(&text, "estimation.initial_state", floats(&[0.0, 5.0, 0.0]));
+    assert_rejected(&text, &["estimation.initial_state", "sensor.markers[1]", "bearing Jacobian is undefined"]);
+}
+
+#[test]
+fn a_position_sensor_takes_no_markers_and_a_two_by_two_covariance() {
+    let position = with(unicycle(), "sensor.kind", "position");
+    assert_rejected(&position, &["sensor.markers has 2 markers: a position sensor measures none"]);
+    let mut table: toml::Table = position.parse().unwrap();
+    table["sensor"].as_table_mut().unwrap().remove("markers");
+    let text = toml::to_string(&table).unwrap();
+    assert!(Scenario::from_toml_str(&text).is_ok(), "a position sensor with R 2 x 2 is valid");
+    let three = with(&text, "sensor.noise_covariance", {
+        let mut t = toml::Table::new();
+        t.insert("diagonal".into(), floats(&[0.1, 0.1, 0.1]));
+        Value::Table(t)
+    });
+    assert_rejected(&three, &["sensor.noise_covariance.diagonal", "3", "2"]);
+}
+
+#[test]
+fn car_parameters_and_steering_bounds_are_checked() {
+    let car = Scenario::builtin("car").expect("the car is built in");
+    assert_rejected(&with(car, "robot.wheelbase", 0.0), &["robot.wheelbase = 0"]);
+    assert_rejected(&with(car, "robot.wheelbase", -0.5), &["robot.wheelbase = -0.5"]);
+    let wide = with(car, "bounds.state.phi", floats(&[-1.6, 0.5]));
+    assert_rejected(&wide, &["bounds.state.phi = [-1.6, 0.5]", "pi/2"]);
+    let exactly = with(car, "bounds.state.phi", floats(&[-0.5, std::f64::consts::FRAC_PI_2]));
+    assert_rejected(&exactly, &["bounds.state.phi"]);
+    assert_rejected(
+        &with(unicycle(), "robot.wheelbase", 0.5),
+        &["robot.wheelbase is not a parameter of kind = \"unicycle\""],
+    );
+    let uniform_only = with(car, "timing", {
+        let mut t = toml::Table::new();
+        t.insert("law".into(), "constant_speed".into());
+        t.insert("speed".into(), Value::Float(1.0));
+        Value::Table(t)
+    });
+    assert_rejected(&uniform_only, &["timing.law", "relative degree 2", "car has 3"]);
+}
+
+/// The unicycle with a sign error in `E`: its extended dynamics disagree with `f`.
+#[derive(Debug, Clone)]
+struct Miswired {
+    names: bool,
+}
+
+impl FlatSystem<3, 2, 4> for Miswired {
+    fn name(&self) -> &'static str {
+        "miswired"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        if self.names { &["x", "y"] } else { Unicycle.state_names() }
+    }
+    fn input_names(&self) -> &'static [&'static str] {
+        Unicycle.input_names()
+    }
+    fn extended_names(&self) -> &'static [&'static str] {
+        Unicycle.extended_names()
+    }
+    fn state_units(&self) -> &'static [&'static str] {
+        Unicycle.state_units()
+    }
+    fn input_units(&self) -> &'static [&'static str] {
+        Unicycle.input_units()
+    }
+    fn extended_units(&self) -> &'static [&'static str] {
+        Unicycle.extended_units()
+    }
+    fn position_components(&self) -> [usize; 2] {
+        [0, 1]
+    }
+    fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
+        Unicycle.dynamics(q, u)
+    }
+    fn eta_to_extended<T: Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 4> {
+        Unicycle.eta_to_extended(eta)
+    }
+    fn extended_to_eta<T: Real>(&self, qe: &SVector<T, 4>) -> SVector<T, 4> {
+        Unicycle.extended_to_eta(qe)
+    }
+    fn decoupling<T: Real>(&self, qe: &SVector<T, 4>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
+        let (mut e, gamma) = Unicycle.decoupling(qe);
+        e[(0, 1)] = -e[(0, 1)];
+        (e, gamma)
+    }
+    fn physical_input<T: Real>(&self, qe: &SVector<T, 4>, ue: &SVector<T, 2>) -> SVector<T, 2> {
+        Unicycle.physical_input(qe, ue)
+    }
+    fn singularity_margin<T: Real>(&self, qe: &SVector<T, 4>) -> T {
+        Unicycle.singularity_margin(qe)
+    }
+}
+
+fn unicycle_parts() -> (flatsense::BuiltinSensor, flatsense::ProblemSpec) {
+    let scenario = Scenario::load("unicycle").unwrap();
+    (scenario.sensor().unwrap(), scenario.problem_spec())
+}
+
+#[test]
+fn a_user_model_that_disagrees_with_its_maps_is_rejected_when_built() {
+    let (sensor, spec) = unicycle_parts();
+    let error = Problem::new(Miswired { names: false }, sensor.clone(), spec.clone()).expect_err("a sign error");
+    match &error {
+        Error::Model(ModelError::Maps { what, difference, .. }) => {
+            assert!(what.contains("extended dynamics") && *difference > 1e-3, "{error}");
+        }
+        other => panic!("expected a map disagreement, got {other:?}"),
+    }
+    assert!(error.to_string().contains("model `miswired`"), "{error}");
+    let error = Problem::new(Miswired { names: true }, sensor, spec).expect_err("two names for three states");
+    assert_eq!(error.to_string(), "model `miswired`: state_names has 2 entries, expected 3");
+}
+
+/// A robot without a heading: the unicycle declaring none.
+#[derive(Debug, Clone)]
+struct Headless;
+
+impl FlatSystem<3, 2, 4> for Headless {
+    fn name(&self) -> &'static str {
+        "headless"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        Unicycle.state_names()
+    }
+    fn input_names(&self) -> &'static [&'static str] {
+        Unicycle.input_names()
+    }
+    fn extended_names(&self) -> &'static [&'static str] {
+        Unicycle.extended_names()
+    }
+    fn state_units(&self) -> &'static [&'static str] {
+        Unicycle.state_units()
+    }
+    fn input_units(&self) -> &'static [&'static str] {
+        Unicycle.input_units()
+    }
+    fn extended_units(&self) -> &'static [&'static str] {
+        Unicycle.extended_units()
+    }
+    fn position_components(&self) -> [usize; 2] {
+        [0, 1]
+    }
+    fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
+        Unicycle.dynamics(q, u)
+    }
+    fn eta_to_extended<T: Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 4> {
+        Unicycle.eta_to_extended(eta)
+    }
+    fn extended_to_eta<T: Real>(&self, qe: &SVector<T, 4>) -> SVector<T, 4> {
+        Unicycle.extended_to_eta(qe)
+    }
+    fn decoupling<T: Real>(&self, qe: &SVector<T, 4>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
+        Unicycle.decoupling(qe)
+    }
+    fn physical_input<T: Real>(&self, qe: &SVector<T, 4>, ue: &SVector<T, 2>) -> SVector<T, 2> {
+        Unicycle.physical_input(qe, ue)
+    }
+    fn singularity_margin<T: Real>(&self, qe: &SVector<T, 4>) -> T {
+        Unicycle.singularity_margin(qe)
+    }
+}
+
+#[test]
+fn a_bearing_sensor_on_a_robot_without_heading_is_rejected() {
+    let (_, spec) = unicycle_parts();
+    let bearing =
+        BearingSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], NoiseCovariance::Diagonal(vec![0.01; 2]), 0.1).unwrap();
+    let error = Problem::new(Headless, bearing.clone(), spec.clone()).expect_err("no heading");
+    assert_eq!(error.to_string(), "sensor.kind: = \"bearing\" needs a heading, and the headless robot declares none");
+    assert!(Problem::new(Unicycle, bearing, spec).is_ok(), "the unicycle has a heading");
+}
+
+/// Plans `method` from the first seeded random start, executes the plan and runs both filters
+/// over seeded measurements: the plan improves on its start and the filters end near the truth.
+fn plan_and_estimate<M, const N: usize, const K: usize, const NE: usize>(name: &str, problem: &Problem<M, N, K, NE>)
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let setup = crate::common::filter_setup(problem);
+    for method in [Method::As, Method::AsFl] {
+        let outcome = plan(problem, method, InitialGuess::Random { seed: 1, index: 0 }).expect("a plan");
+        assert!(outcome.status != Status::Infeasible && outcome.status != Status::NumericalFailure, "{name} {method}");
+        let start = problem.evaluate(&outcome.initial_guess).expect("the start evaluates");
+        let start_as = start.methods[&Method::As].lambda_min;
+        assert!(start_as.is_finite(), "{name}: the start's Gramian is regular");
+        assert!(
+            outcome.lambda_min_as > start_as,
+            "{name} {method}: {} not above the start's {start_as}",
+            outcome.lambda_min_as
+        );
+        let mut traj = Trajectory::new();
+        let points = problem.control_points(&outcome.control_points).unwrap();
+        problem.sampler().sample(&problem.model, &points, &mut traj).unwrap();
+        let truth = execute(&problem.model, &traj);
+        let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut ChaCha8Rng::seed_from_u64(3));
+        for kind in EstimatorKind::ALL {
+            let run = run_estimator(kind, &setup, &traj, &truth, &z, &problem.initial_state).expect("the filter runs");
+            assert!(run.rms_final.is_finite() && run.rms_final < 1.0, "{name} {method} {kind}: RMS {}", run.rms_final);
+            assert!(run.lambda_min_info > 0.0);
+        }
+    }
+}
+
+#[test]
+fn every_new_robot_and_sensor_plans_and_estimates() {
+    plan_and_estimate("car", &car_problem());
+    plan_and_estimate("unicycle-bearing", &unicycle_bearing_problem());
+    plan_and_estimate("quadrotor-position", &quadrotor_position_problem());
+}
+
+#[test]
+fn bearing_innovations_are_wrapped() {
+    // a marker straight behind the robot: its bearing is pi, and a measurement of -pi + 0.01
+    // (the same direction, wrapped) is a small innovation, not a turn of 2 pi
+    let problem = unicycle_bearing_problem();
+    let sensor = &problem.info.sensor;
+    let pose = SVector::<f64, 3>::from([3.0, 5.0, 0.0]);
+    let h: f64 = sensor.measurement(1, &pose);
+    assert!((h.abs() - std::f64::consts::PI).abs() < 1e-12, "bearing {h}");
+    let mut ekf = flatsense::estimate::Ekf::new(SVector::from([3.0, 5.0, 0.0]), SMatrix::identity() * 0.01);
+    let z = nalgebra::DVector::from_vec(vec![sensor.measurement(0, &pose), -std::f64::consts::PI + 0.01]);
+    ekf.update(&Unicycle, sensor, &z).unwrap();
+    assert!((ekf.q_hat() - SVector::from([3.0, 5.0, 0.0])).amax() < 0.05, "{}", ekf.q_hat());
+}
+
+#[test]
+fn the_scenario_sensor_is_the_kind_it_names() {
+    for (name, kind) in [("unicycle", "range"), ("unicycle-bearing", "bearing"), ("quadrotor-position", "position")] {
+        let any = AnyProblem::from_scenario(&Scenario::load(name).unwrap()).unwrap();
+        flatsense::with_problem!(&any, |p| assert_eq!(p.info.sensor.name(), kind, "{name}"));
+    }
+}
