@@ -24,18 +24,20 @@ mod config;
 mod input;
 mod limits;
 mod pairs;
+mod robot;
 mod validate;
 
 pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};
 pub use config::{
     BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, EstimationConfig, ExperimentConfig, HorizonConfig,
-    InformationConfig, METHOD_NAMES, RobotConfig, Scenario, SensorConfig, SensorKind, SplineConfig,
+    InformationConfig, METHOD_NAMES, Scenario, SensorConfig, SensorKind, SplineConfig,
 };
 pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
 pub use limits::{
     BYTES_PER_PATH, BYTES_PER_STEP, FALLBACK_MEMORY_BUDGET, MAX_MARKERS, MAX_PATHS, MAX_RUNS, check_experiment_size,
     check_plan_memory, experiment_memory_estimate, memory_budget,
 };
+pub use robot::RobotConfig;
 pub use validate::MARKER_TOLERANCE;
 
 /// Names accepted by [`Scenario::builtin`] and [`Scenario::load`].

@@ -444,7 +444,9 @@ fn median(values: &mut [f64]) -> f64 {
 /// feasible paths per robot (the figures docs/verification.md quotes): every Gramian finite,
 /// symmetric and positive definite; the medians, minima and maxima as measured (to 5e-3, the
 /// paths being seeded); on the unicycle every variant's median within 1 % of AS, on the
-/// quadrotor every variant overestimating the information in median by more than 25 %.
+/// quadrotor every variant overestimating the information in median by more than 25 %; the same
+/// paths seen by bearings (unicycle: every variant underestimating by more than 15 %) and by a
+/// position sensor (quadrotor: overestimating by more than 100 %).
 #[test]
 fn as_fl_variants_against_as_on_random_paths() {
     let unicycle = unicycle_problem();
@@ -482,12 +484,12 @@ fn as_fl_variants_against_as_on_random_paths() {
         ("quadrotor", Method::AsFl, 0.3498, -0.0798, 0.6237),
         ("quadrotor", Method::AsFlBrunovsky, 0.2956, -0.1900, 0.7025),
         ("quadrotor", Method::AsFlCorrected, 0.4667, 0.1929, 0.8756),
-        ("unicycle-bearing", Method::AsFl, f64::NAN, f64::NAN, f64::NAN),
-        ("unicycle-bearing", Method::AsFlBrunovsky, f64::NAN, f64::NAN, f64::NAN),
-        ("unicycle-bearing", Method::AsFlCorrected, f64::NAN, f64::NAN, f64::NAN),
-        ("quadrotor-position", Method::AsFl, f64::NAN, f64::NAN, f64::NAN),
-        ("quadrotor-position", Method::AsFlBrunovsky, f64::NAN, f64::NAN, f64::NAN),
-        ("quadrotor-position", Method::AsFlCorrected, f64::NAN, f64::NAN, f64::NAN),
+        ("unicycle-bearing", Method::AsFl, -0.1982, -0.3295, 0.6626),
+        ("unicycle-bearing", Method::AsFlBrunovsky, -0.2393, -0.4945, 0.0311),
+        ("unicycle-bearing", Method::AsFlCorrected, -0.2005, -0.5802, 0.6236),
+        ("quadrotor-position", Method::AsFl, 1.5714, -0.0970, 1.7809),
+        ("quadrotor-position", Method::AsFlBrunovsky, 1.4728, -0.0060, 1.8485),
+        ("quadrotor-position", Method::AsFlCorrected, 1.5716, 1.3387, 1.7817),
     ];
     println!("(lambda_min(method) - lambda_min(as)) / lambda_min(as) over 20 random feasible paths");
     println!("  {:<18} {:<16} {:>10} {:>10} {:>10}", "case", "method", "median", "min", "max");
@@ -519,15 +521,15 @@ fn as_fl_variants_against_as_on_random_paths() {
             let med = median(&mut rel);
             println!("  {case:<18} {:<16} {med:>10.4} {lo:>10.4} {hi:>10.4}", method.name());
             for (what, found, then) in [("median", med, median_then), ("min", lo, min_then), ("max", hi, max_then)] {
-                assert!(
-                    then.is_nan() || (found - then).abs() <= 5e-3,
-                    "{case} {method}: {what} {found:.4}, measured {then:.4}"
-                );
+                assert!((found - then).abs() <= 5e-3, "{case} {method}: {what} {found:.4}, measured {then:.4}");
             }
             match case {
                 "unicycle" => assert!(med.abs() < 0.01, "{case} {method}: median {med:.4}"),
                 "quadrotor" => assert!(med > 0.25, "{case} {method}: median {med:.4}"),
-                _ => {}
+                // bearings: eq. (21) underestimates; a linear measurement of the flat output does
+                // not make it closer: it overestimates more than with ranges
+                "unicycle-bearing" => assert!(med < -0.15, "{case} {method}: median {med:.4}"),
+                _ => assert!(med > 1.0, "{case} {method}: median {med:.4}"),
             }
         }
     }

@@ -207,7 +207,8 @@ fn a_bearing_sensor_on_a_robot_without_heading_is_rejected() {
 }
 
 /// Plans `method` from the first seeded random start, executes the plan and runs both filters
-/// over seeded measurements: the plan improves on its start and the filters end near the truth.
+/// over seeded measurements: the plan improves its method's Gramian over the start and the filters
+/// end near the truth.
 fn plan_and_estimate<M, const N: usize, const K: usize, const NE: usize>(name: &str, problem: &Problem<M, N, K, NE>)
 where
     M: FlatSystem<N, K, NE>,
@@ -217,12 +218,14 @@ where
         let outcome = plan(problem, method, InitialGuess::Random { seed: 1, index: 0 }).expect("a plan");
         assert!(outcome.status != Status::Infeasible && outcome.status != Status::NumericalFailure, "{name} {method}");
         let start = problem.evaluate(&outcome.initial_guess).expect("the start evaluates");
-        let start_as = start.methods[&Method::As].lambda_min;
-        assert!(start_as.is_finite(), "{name}: the start's Gramian is regular");
+        // the method's own Gramian improves (AS-FL's may lose exact information where eq. (21)
+        // is a poor approximation)
+        let start_lambda = start.methods[&method].lambda_min;
+        assert!(start_lambda.is_finite(), "{name}: the start's Gramian is regular");
         assert!(
-            outcome.lambda_min_as > start_as,
-            "{name} {method}: {} not above the start's {start_as}",
-            outcome.lambda_min_as
+            outcome.lambda_min > start_lambda,
+            "{name} {method}: {} not above the start's {start_lambda}",
+            outcome.lambda_min
         );
         let mut traj = Trajectory::new();
         let points = problem.control_points(&outcome.control_points).unwrap();
