@@ -3,8 +3,9 @@
 //! inputs integrated through `q' = f(q, u)` reproduce the planned states as `dT -> 0`.
 
 use crate::common::{
-    QUADROTOR_PATH, UNICYCLE_PATH, car_eta, car_extended, points, quadrotor_eta, quadrotor_extended, quadrotor_problem,
-    rk4_step, rng, rows, sci, unicycle_eta, unicycle_extended, unicycle_problem, uniform,
+    QUADROTOR_PATH, UNICYCLE_PATH, car_eta, car_extended, car_problem, points, quadrotor_eta, quadrotor_extended,
+    quadrotor_problem, random_start, rk4_step, rng, rows, sci, unicycle_eta, unicycle_extended, unicycle_problem,
+    uniform,
 };
 use approx::assert_relative_eq;
 use flatsense::horizon::Horizon;
@@ -135,9 +136,11 @@ fn planned_inputs_reproduce_planned_states_at_fourth_order_on_smooth_curves() {
     let unicycle = unicycle_problem();
     let quadrotor = quadrotor_problem();
     // the hand-made control points, as one polynomial piece of degree L - 1
+    let car = car_problem();
     let cases = [
         ("unicycle", errors(&unicycle.model, &BSpline::new(5, 6).unwrap(), unicycle.law, &points(&UNICYCLE_PATH))),
         ("quadrotor", errors(&quadrotor.model, &BSpline::new(7, 8).unwrap(), quadrotor.law, &points(&QUADROTOR_PATH))),
+        ("car", errors(&car.model, &BSpline::new(6, 7).unwrap(), car.law, &random_start(&car, 0))),
     ];
     for (name, e) in cases {
         println!("{name} (Bezier): max |q_rk4(t_i) - q_plan(t_i)| at dT = {STEPS:?}: {}", sci(&e));
@@ -172,6 +175,15 @@ fn planned_inputs_reproduce_planned_states_on_the_shipped_splines() {
     assert!(e_quad[0] < 1e-6, "{}", sci(&e_quad));
     for w in e_quad.windows(2).take(2) {
         assert!(w[0] / w[1] > 8.0, "{}", sci(&e_quad));
+    }
+    // the car (degree 3, uniform): its knots are sample times too, fourth order
+    let car = car_problem();
+    let path = random_start(&car, 0);
+    let e_car = steps.map(|dt| execution_error(&car.model, &car.spline, car.law, dt, &path));
+    println!("  car       (degree 3, uniform):        {}", sci(&e_car));
+    assert!(e_car[0] < 1e-3, "{}", sci(&e_car));
+    for w in e_car.windows(2).take(2) {
+        assert!(w[0] / w[1] > 8.0, "{}", sci(&e_car));
     }
 }
 
