@@ -58,7 +58,7 @@ impl Sensor for BearingSensor {
 
     /// The distance to the nearest marker (the bearing of a marker at the robot is undefined).
     fn clearance(&self, pose: &SVector<f64, 3>) -> f64 {
-        self.markers.iter().map(|m| (pose[0] - m[0]).hypot(pose[1] - m[1])).fold(f64::INFINITY, f64::min)
+        super::nearest_marker(&self.markers, pose)
     }
 }
 

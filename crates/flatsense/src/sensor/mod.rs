@@ -57,6 +57,18 @@ pub enum SensorError {
 /// Minimum distance to a marker below which a range or bearing Jacobian is treated as undefined, m.
 pub const MARKER_CLEARANCE: f64 = 1e-9;
 
+/// The distance from `pose`'s position to the nearest of `markers`, m (infinite without markers;
+/// NaN coordinates are skipped, as `f64::min` does).
+pub(crate) fn nearest_marker(markers: &[[f64; 2]], pose: &SVector<f64, 3>) -> f64 {
+    markers
+        .iter()
+        .map(|m| {
+            let (dx, dy) = (pose[0] - m[0], pose[1] - m[1]);
+            (dx * dx + dy * dy).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// A sensor: `p` measurements of the robot's pose `(x, y, heading)`, `z = h(pose) + w`,
 /// `w ~ N(0, R)` per sample.
 ///

@@ -51,7 +51,7 @@ impl Sensor for RangeSensor {
 
     /// The distance to the nearest marker.
     fn clearance(&self, pose: &SVector<f64, 3>) -> f64 {
-        (0..self.markers.len()).map(|i| self.range(i, pose)).fold(f64::INFINITY, f64::min)
+        super::nearest_marker(&self.markers, pose)
     }
 
     /// `(p - p_Mi) / ||p - p_Mi||`, the unit vector from the marker (written out rather than
