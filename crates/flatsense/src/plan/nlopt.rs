@@ -48,7 +48,8 @@ impl NlpSolver for NloptSolver {
     /// start), it runs again from the best point with the objective scaled to 10 there (shorter
     /// first steps), then, if still stalled, with CCSAQ (conservative, feasible, monotone
     /// iterations). The best result is kept; every run draws on the solve's one budget of
-    /// evaluations and time (one budget, `solver.max_evaluations` and `solver.max_seconds`), and the solve never ends below its feasible start.
+    /// evaluations and time (`solver.max_evaluations`, `solver.max_seconds`), and the solve
+    /// never ends below its feasible start.
     ///
     /// With [`Nlp::constraint_scales`], NLopt sees only the working set of constraints near
     /// activity (SLSQP's least-squares subproblem costs grow with their number: ~1800 rows, most
