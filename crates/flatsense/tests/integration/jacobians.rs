@@ -218,60 +218,10 @@ fn extended_dynamics_is_the_time_derivative_along_a_path() {
     check_along_path(&quadrotor.model, &quadrotor.spline, quadrotor.law, &points(&QUADROTOR_PATH));
 }
 
-/// The unicycle with a sign error in `E` (`+v sin theta` in the first row): the checks above
-/// must reject it.
-#[derive(Clone)]
-struct WrongDecoupling;
-
-impl FlatSystem<3, 2, 4> for WrongDecoupling {
-    fn name(&self) -> &'static str {
-        "wrong_decoupling"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        Unicycle.state_names()
-    }
-    fn input_names(&self) -> &'static [&'static str] {
-        Unicycle.input_names()
-    }
-    fn extended_names(&self) -> &'static [&'static str] {
-        Unicycle.extended_names()
-    }
-    fn state_units(&self) -> &'static [&'static str] {
-        Unicycle.state_units()
-    }
-    fn input_units(&self) -> &'static [&'static str] {
-        Unicycle.input_units()
-    }
-    fn extended_units(&self) -> &'static [&'static str] {
-        Unicycle.extended_units()
-    }
-    fn position_components(&self) -> [usize; 2] {
-        Unicycle.position_components()
-    }
-    fn dynamics<T: flatsense::Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
-        Unicycle.dynamics(q, u)
-    }
-    fn eta_to_extended<T: flatsense::Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 4> {
-        Unicycle.eta_to_extended(eta)
-    }
-    fn extended_to_eta<T: flatsense::Real>(&self, qe: &SVector<T, 4>) -> SVector<T, 4> {
-        Unicycle.extended_to_eta(qe)
-    }
-    fn decoupling<T: flatsense::Real>(&self, qe: &SVector<T, 4>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
-        let (mut e, gamma) = Unicycle.decoupling(qe);
-        e[(0, 1)] = -e[(0, 1)];
-        (e, gamma)
-    }
-    fn physical_input<T: flatsense::Real>(&self, qe: &SVector<T, 4>, ue: &SVector<T, 2>) -> SVector<T, 2> {
-        Unicycle.physical_input(qe, ue)
-    }
-    fn singularity_margin<T: flatsense::Real>(&self, qe: &SVector<T, 4>) -> T {
-        Unicycle.singularity_margin(qe)
-    }
-}
-
 #[test]
 #[should_panic(expected = "extended_dynamics")]
 fn a_sign_error_in_the_decoupling_matrix_is_caught() {
-    check_model(&WrongDecoupling, &mut rng(24), unicycle_eta, unicycle_extended, unicycle_physical);
+    // the unicycle with `+v sin theta` in the first row of E: the checks above must reject it
+    let wrong = crate::robots_and_sensors::UnicycleVariant { sign_error: true, ..Default::default() };
+    check_model(&wrong, &mut rng(24), unicycle_eta, unicycle_extended, unicycle_physical);
 }

@@ -74,18 +74,21 @@ fn car_parameters_and_steering_bounds_are_checked() {
     assert_rejected(&uniform_only, &["timing.law", "relative degree 2", "car has 3"]);
 }
 
-/// The unicycle with a sign error in `E`: its extended dynamics disagree with `f`.
-#[derive(Debug, Clone)]
-struct Miswired {
-    names: bool,
+/// The unicycle with a slip of a user's: a sign error in `E` (its extended dynamics then disagree
+/// with `f`), two state names for three states, or no heading declared.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct UnicycleVariant {
+    pub(crate) sign_error: bool,
+    pub(crate) short_names: bool,
+    pub(crate) headless: bool,
 }
 
-impl FlatSystem<3, 2, 4> for Miswired {
+impl FlatSystem<3, 2, 4> for UnicycleVariant {
     fn name(&self) -> &'static str {
-        "miswired"
+        if self.headless { "headless" } else { "miswired" }
     }
     fn state_names(&self) -> &'static [&'static str] {
-        if self.names { &["x", "y"] } else { Unicycle.state_names() }
+        if self.short_names { &["x", "y"] } else { Unicycle.state_names() }
     }
     fn input_names(&self) -> &'static [&'static str] {
         Unicycle.input_names()
@@ -105,6 +108,9 @@ impl FlatSystem<3, 2, 4> for Miswired {
     fn position_components(&self) -> [usize; 2] {
         [0, 1]
     }
+    fn heading_component(&self) -> Option<usize> {
+        if self.headless { None } else { Unicycle.heading_component() }
+    }
     fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
         Unicycle.dynamics(q, u)
     }
@@ -116,7 +122,9 @@ impl FlatSystem<3, 2, 4> for Miswired {
     }
     fn decoupling<T: Real>(&self, qe: &SVector<T, 4>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
         let (mut e, gamma) = Unicycle.decoupling(qe);
-        e[(0, 1)] = -e[(0, 1)];
+        if self.sign_error {
+            e[(0, 1)] = -e[(0, 1)];
+        }
         (e, gamma)
     }
     fn physical_input<T: Real>(&self, qe: &SVector<T, 4>, ue: &SVector<T, 2>) -> SVector<T, 2> {
@@ -135,7 +143,8 @@ fn unicycle_parts() -> (flatsense::BuiltinSensor, flatsense::ProblemSpec) {
 #[test]
 fn a_user_model_that_disagrees_with_its_maps_is_rejected_when_built() {
     let (sensor, spec) = unicycle_parts();
-    let error = Problem::new(Miswired { names: false }, sensor.clone(), spec.clone()).expect_err("a sign error");
+    let error = Problem::new(UnicycleVariant { sign_error: true, ..Default::default() }, sensor.clone(), spec.clone())
+        .expect_err("a sign error");
     match &error {
         Error::Model(ModelError::Maps { what, difference, .. }) => {
             assert!(what.contains("extended dynamics") && *difference > 1e-3, "{error}");
@@ -143,57 +152,9 @@ fn a_user_model_that_disagrees_with_its_maps_is_rejected_when_built() {
         other => panic!("expected a map disagreement, got {other:?}"),
     }
     assert!(error.to_string().contains("model `miswired`"), "{error}");
-    let error = Problem::new(Miswired { names: true }, sensor, spec).expect_err("two names for three states");
+    let error = Problem::new(UnicycleVariant { short_names: true, ..Default::default() }, sensor, spec)
+        .expect_err("two names for three states");
     assert_eq!(error.to_string(), "model `miswired`: state_names has 2 entries, expected 3");
-}
-
-/// A robot without a heading: the unicycle declaring none.
-#[derive(Debug, Clone)]
-struct Headless;
-
-impl FlatSystem<3, 2, 4> for Headless {
-    fn name(&self) -> &'static str {
-        "headless"
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        Unicycle.state_names()
-    }
-    fn input_names(&self) -> &'static [&'static str] {
-        Unicycle.input_names()
-    }
-    fn extended_names(&self) -> &'static [&'static str] {
-        Unicycle.extended_names()
-    }
-    fn state_units(&self) -> &'static [&'static str] {
-        Unicycle.state_units()
-    }
-    fn input_units(&self) -> &'static [&'static str] {
-        Unicycle.input_units()
-    }
-    fn extended_units(&self) -> &'static [&'static str] {
-        Unicycle.extended_units()
-    }
-    fn position_components(&self) -> [usize; 2] {
-        [0, 1]
-    }
-    fn dynamics<T: Real>(&self, q: &SVector<T, 3>, u: &SVector<T, 2>) -> SVector<T, 3> {
-        Unicycle.dynamics(q, u)
-    }
-    fn eta_to_extended<T: Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 4> {
-        Unicycle.eta_to_extended(eta)
-    }
-    fn extended_to_eta<T: Real>(&self, qe: &SVector<T, 4>) -> SVector<T, 4> {
-        Unicycle.extended_to_eta(qe)
-    }
-    fn decoupling<T: Real>(&self, qe: &SVector<T, 4>) -> (SMatrix<T, 2, 2>, SVector<T, 2>) {
-        Unicycle.decoupling(qe)
-    }
-    fn physical_input<T: Real>(&self, qe: &SVector<T, 4>, ue: &SVector<T, 2>) -> SVector<T, 2> {
-        Unicycle.physical_input(qe, ue)
-    }
-    fn singularity_margin<T: Real>(&self, qe: &SVector<T, 4>) -> T {
-        Unicycle.singularity_margin(qe)
-    }
 }
 
 #[test]
@@ -201,7 +162,8 @@ fn a_bearing_sensor_on_a_robot_without_heading_is_rejected() {
     let (_, spec) = unicycle_parts();
     let bearing =
         BearingSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], NoiseCovariance::Diagonal(vec![0.01; 2]), 0.1).unwrap();
-    let error = Problem::new(Headless, bearing.clone(), spec.clone()).expect_err("no heading");
+    let error = Problem::new(UnicycleVariant { headless: true, ..Default::default() }, bearing.clone(), spec.clone())
+        .expect_err("no heading");
     assert_eq!(error.to_string(), "sensor.kind: = \"bearing\" needs a heading, and the headless robot declares none");
     assert!(Problem::new(Unicycle, bearing, spec).is_ok(), "the unicycle has a heading");
 }
