@@ -5,6 +5,7 @@ mod budget;
 pub mod decision;
 mod evaluation_cache;
 pub mod evaluator;
+mod fallback;
 pub mod nlopt;
 pub mod nlp;
 mod planner;

@@ -1,6 +1,7 @@
 //! [`NloptSolver`]: NLopt (bundled 2.9.1; SLSQP by default, MMA, CCSAQ and AUGLAG+SLSQP
 //! selectable) driving an [`Nlp`], with its evaluation cache (one evaluation per point, values
-//! alone at line-search points where they match), screening rounds and fallback runs.
+//! alone at line-search points where they match) and screening rounds; its fallback runs are in
+//! `fallback.rs`.
 
 use super::budget::Budget;
 use super::evaluation_cache::EvaluationCache;
@@ -28,15 +29,23 @@ fn algorithm(a: Algorithm) -> nlopt::Algorithm {
     }
 }
 
-/// How one NLopt run is set up: the objective's scale (`None`: unscaled) and the algorithm.
+/// How one NLopt run is set up: the objective's scale (`None`: unscaled), the algorithm and
+/// the most evaluations of each of its rounds (`None`: the budget's share of a run).
 #[derive(Debug, Clone, Copy)]
-struct RunSetup {
-    scale: Option<f64>,
-    method: Algorithm,
+pub(super) struct RunSetup {
+    pub(super) scale: Option<f64>,
+    pub(super) method: Algorithm,
+    pub(super) max_evaluations: Option<usize>,
+}
+
+impl RunSetup {
+    pub(super) fn new(scale: Option<f64>, method: Algorithm) -> Self {
+        Self { scale, method, max_evaluations: None }
+    }
 }
 
 /// The constraint rows NLopt sees (`solver.constraint_rows = "screened"`), with each row's scale.
-struct WorkingSet {
+pub(super) struct WorkingSet {
     rows: Vec<usize>,
     scales: Vec<f64>,
 }
@@ -46,8 +55,9 @@ impl NlpSolver for NloptSolver {
     /// (SLSQP's first quasi-Newton step from an identity Hessian can overshoot into a region it
     /// does not come back from, or its merit function settles on a feasible point worse than the
     /// start), it runs again from the best point with the objective scaled to 10 there (shorter
-    /// first steps), then, if still stalled, with CCSAQ (conservative, feasible, monotone
-    /// iterations). The best result is kept; every run draws on the solve's one budget of
+    /// first steps), then, while still stalled, with a few CCSAQ steps (conservative, feasible,
+    /// monotone) and the configured algorithm again from where they ended (see
+    /// [`Self::rescue`]). The best result is kept; every run draws on the solve's one budget of
     /// evaluations and time (`solver.max_evaluations`, `solver.max_seconds`), and the solve
     /// never ends below its feasible start.
     ///
@@ -74,27 +84,13 @@ impl NlpSolver for NloptSolver {
             }
             None => WorkingSet { rows: (0..m).collect(), scales: vec![f64::INFINITY; m] },
         };
-        let setup = RunSetup { scale: None, method: self.settings.algorithm };
+        let setup = RunSetup::new(None, self.settings.algorithm);
         let first = self.screened(nlp, &x0, Some(seed), setup, &mut working, &mut budget);
         let floor = first.start;
         let f0 = first.initial_objective;
         let mut best = first.outcome;
         if f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
-            let fallbacks = [(Some(10.0 / f0.abs()), self.settings.algorithm), (None, Algorithm::Ccsaq)];
-            for (scale, method) in fallbacks {
-                let stalled = best.objective.is_nan() || best.objective <= f0 + 1e-3 * f0.abs();
-                if !stalled || budget.spent.is_some() {
-                    break;
-                }
-                let next = self.screened(nlp, &best.x, None, RunSetup { scale, method }, &mut working, &mut budget);
-                let next = next.outcome;
-                let (evaluations, message) = (best.evaluations + next.evaluations, best.message.clone());
-                if next.objective > best.objective {
-                    best = next;
-                }
-                best.evaluations = evaluations;
-                best.message = best.message.or(message);
-            }
+            self.rescue(nlp, f0, &mut best, &mut working, &mut budget);
         }
         let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));
         if let Some((f, violation)) = floor
@@ -130,8 +126,8 @@ fn feasible_value(nlp: &mut dyn Nlp, x: &[f64], tolerance: f64, outcome: &mut So
     (f.is_finite() && violation <= tolerance).then_some((f, violation))
 }
 
-struct Attempt {
-    outcome: SolveOutcome,
+pub(super) struct Attempt {
+    pub(super) outcome: SolveOutcome,
     initial_objective: f64,
     /// the start's objective and largest constraint, when it could be evaluated and is feasible
     start: Option<(f64, f64)>,
@@ -168,7 +164,7 @@ impl NloptSolver {
     /// Grows the working set of constraints until NLopt's final point keeps every left-out
     /// constraint far from active; the last round hands it all of them. The first round takes
     /// `seed` (the start already evaluated), the others start afresh.
-    fn screened(
+    pub(super) fn screened(
         &self,
         nlp: &mut dyn Nlp,
         x0: &[f64],
@@ -186,7 +182,10 @@ impl NloptSolver {
             }
             let cache = seed.take().unwrap_or_else(|| EvaluationCache::new(nlp, self.feasibility_tolerance()));
             let mut attempt = match budget.next() {
-                Ok(limits) => self.attempt(nlp, cache, &start, setup, &working.rows, limits),
+                Ok((evaluations, seconds)) => {
+                    let limits = (setup.max_evaluations.map_or(evaluations, |cap| cap.min(evaluations)), seconds);
+                    self.attempt(nlp, cache, &start, setup, &working.rows, limits)
+                }
                 Err(limit) => skipped(&start, limit),
             };
             budget.charge(attempt.charged, attempt.outcome.status);

@@ -4,7 +4,7 @@
 //! numerical failure (never "infeasible" with zero violation), and a converged solve carries no
 //! note of the trial points its line searches stepped back from.
 
-use crate::common::{quadrotor_problem, unicycle_problem};
+use crate::common::{car_problem, quadrotor_problem, unicycle_problem};
 use flatsense::gramian::Method;
 use flatsense::model::FlatSystem;
 use flatsense::plan::{InitialGuess, NloptSolver, Nlp, NlpSolver, Status, plan};
@@ -56,6 +56,20 @@ fn max_seconds_bounds_the_whole_solve() {
         assert!(o.evaluations <= 3, "{} evaluations after the time ran out", o.evaluations);
         assert!(o.max_violation <= 1e-6 && o.objective.is_finite(), "{o:?}");
     }
+}
+
+#[test]
+fn a_stalled_solve_is_rescued_within_its_budget() {
+    // From this start SLSQP stalls twice (unscaled and scaled) on the car's block maxima; the
+    // rescue's capped CCSAQ steps hand it a point it converges from. Uncapped, CCSAQ climbed for
+    // its whole share of 300 evaluations (and 6 s in its dual subproblem) to a lower optimum.
+    let problem = car_problem();
+    let start = InitialGuess::Random { seed: 1, index: 99 };
+    let o = plan(&problem, Method::AsFl, start).expect("a random start");
+    let f0 = problem.evaluate(&o.initial_guess).expect("the start evaluates").methods[&Method::AsFl].mu_norm;
+    assert_eq!(o.status, Status::Converged, "{o:?}");
+    assert!(o.evaluations < 300, "{} evaluations", o.evaluations);
+    assert!(o.objective > 3.0 * f0 && o.max_violation <= 1e-6, "f0 = {f0}: {o:?}");
 }
 
 /// `f = -(x - 2)^2` on `[-5, 5]`, one constraint `g = x - 4 <= 0`; evaluations fail as
