@@ -3,6 +3,7 @@
 
 mod car;
 mod check;
+mod declaration;
 mod flat_system;
 mod integrate;
 mod planar_quadrotor;
@@ -10,6 +11,7 @@ mod unicycle;
 
 pub use car::Car;
 pub use check::{ModelError, check_model};
+pub(crate) use declaration::Declaration;
 pub use flat_system::FlatSystem;
 pub use integrate::rk4_step;
 pub use planar_quadrotor::PlanarQuadrotor;

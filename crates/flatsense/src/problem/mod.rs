@@ -23,7 +23,7 @@ use crate::gramian::{GramianError, Information, Method};
 use crate::horizon::Horizon;
 use crate::linalg::wrap_angle;
 use crate::model::FlatSystem;
-use crate::model::check_model;
+use crate::model::{Declaration, check_model};
 use crate::sensor::{BuiltinSensor, Sensed, Sensor};
 use crate::spline::BSpline;
 use crate::timing::TimingLaw;
@@ -98,10 +98,12 @@ where
     /// Problem 1 for `model`, measured by `sensor` (sampled every `spec.step`), as `spec` says;
     /// every derived quantity (the sparsity of `A = df/dq`, the second derivatives the `as`
     /// gradient needs, whether the sensed position is linear in `eta`) is computed here. The
-    /// model's declaration is checked against its maps ([`check_model`]), and the sensor against
-    /// the model and the start.
+    /// model's declaration is checked against its maps ([`check_model`]), `spec` against the
+    /// model's declaration (the checks of a scenario file, with the same errors), and the sensor
+    /// against the model and the start.
     pub fn new(model: M, sensor: S, spec: ProblemSpec) -> Result<Self, Error> {
         check_model(&model)?;
+        spec.check(&Declaration::of(&model))?;
         if sensor.reads_heading() && model.heading_component().is_none() {
             let message =
                 format!("= \"{}\" needs a heading, and the {} robot declares none", sensor.name(), model.name());
@@ -109,16 +111,11 @@ where
         }
         let horizon = Horizon::new(spec.duration, spec.step);
         let q0 = &spec.initial_state;
-        let start = (q0.len() == N).then(|| model.pose_of_state(&SVector::<f64, N>::from_iterator(q0.iter().copied())));
+        let start = model.pose_of_state(&SVector::<f64, N>::from_iterator(q0.iter().copied()));
         let position_linear = matches!(Sensed::of(&model, &sensor), Sensed::Position(_)) && position_is_linear(&model);
         let info = Information::new(sensor, &spec.initial_covariance, &spec.extended_prior_variances)
             .ok_or_else(|| invalid("estimation.initial_covariance", "is not positive definite".into()))?;
-        if q0.len() != N {
-            return Err(invalid("estimation.initial_state", format!("has {} components, expected {N}", q0.len())));
-        }
-        if let Some(pose) = start
-            && !info.sensor.defined_at(&pose)
-        {
+        if !info.sensor.defined_at(&start) {
             let message =
                 format!("= {q0:?} puts the robot where the {} sensor is undefined (on a marker)", info.sensor.name());
             return Err(invalid("estimation.initial_state", message));

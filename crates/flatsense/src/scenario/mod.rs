@@ -25,6 +25,7 @@ mod input;
 mod limits;
 mod pairs;
 mod robot;
+mod spec_checks;
 mod validate;
 
 pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};

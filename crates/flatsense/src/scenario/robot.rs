@@ -1,7 +1,7 @@
 //! `[robot]`: the built-in robot a scenario names and its physical parameters, checked against
 //! the kind as they are read.
 
-use crate::model::{Car, FlatSystem, PlanarQuadrotor, Unicycle};
+use crate::model::{Car, Declaration, PlanarQuadrotor, Unicycle};
 use serde::{Deserialize, Serialize};
 
 /// The robot model, chosen by `kind` in TOML.
@@ -99,31 +99,28 @@ impl RobotConfig {
         }
     }
 
+    /// The model's declaration (names and relative degree).
+    pub(crate) fn declaration(&self) -> Declaration {
+        match self {
+            Self::Unicycle => Declaration::of(&Unicycle),
+            Self::PlanarQuadrotor { .. } => Declaration::of(&PlanarQuadrotor::default()),
+            Self::Car { .. } => Declaration::of(&Car::default()),
+        }
+    }
+
     /// Names of the components of the state `q`, in order (keys of `bounds.state`).
     pub fn state_names(&self) -> &'static [&'static str] {
-        match self {
-            Self::Unicycle => Unicycle.state_names(),
-            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().state_names(),
-            Self::Car { .. } => Car::default().state_names(),
-        }
+        self.declaration().state_names
     }
 
     /// Names of the components of the input `u`, in order (keys of `bounds.input`).
     pub fn input_names(&self) -> &'static [&'static str] {
-        match self {
-            Self::Unicycle => Unicycle.input_names(),
-            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().input_names(),
-            Self::Car { .. } => Car::default().input_names(),
-        }
+        self.declaration().input_names
     }
 
     /// Names of the extended states absent from `q`, which follow `q` in `q_e` (DESIGN.md sec. 3).
     pub fn extended_names(&self) -> &'static [&'static str] {
-        match self {
-            Self::Unicycle => Unicycle.extended_names(),
-            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().extended_names(),
-            Self::Car { .. } => Car::default().extended_names(),
-        }
+        self.declaration().extended_names
     }
 
     /// State dimension n.
@@ -143,10 +140,6 @@ impl RobotConfig {
 
     /// Common relative degree r of the flat outputs after extension (DESIGN.md sec. 3).
     pub fn relative_degree(&self) -> usize {
-        match self {
-            Self::Unicycle => Unicycle.relative_degree(),
-            Self::PlanarQuadrotor { .. } => PlanarQuadrotor::default().relative_degree(),
-            Self::Car { .. } => Car::default().relative_degree(),
-        }
+        self.declaration().relative_degree
     }
 }

@@ -2,8 +2,7 @@
 //! names the field in TOML dotted form (`estimation.initial_covariance[1][0]`) and its value.
 
 use super::checks::{
-    Check, at_least_one, check_box, check_covariance, dimension, distance, finite, finite_all, finite_covariance,
-    invalid, point, positive,
+    Check, at_least_one, check_covariance, distance, finite, finite_all, finite_covariance, invalid, point, positive,
 };
 use super::{MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
 use crate::timing::TimingLaw;
@@ -13,36 +12,28 @@ use std::f64::consts::FRAC_PI_2;
 /// (DESIGN.md sec. 3); two markers closer than this coincide.
 pub const MARKER_TOLERANCE: f64 = 1e-6;
 
-/// Relative tolerance within which `horizon.duration / horizon.step` must be an integer.
-const DIVISION_TOLERANCE: f64 = 1e-9;
-
-/// Most sampling steps a horizon may have: a guard against absurd allocations downstream.
-const MAX_STEPS: f64 = 1e6;
-
-/// Most control points accepted (a spline of millions would only exhaust memory).
-const MAX_CONTROL_POINTS: usize = 1000;
-
-/// Highest spline degree accepted (jets are computed up to order 7).
-const MAX_DEGREE: usize = 12;
-
 impl Scenario {
     /// Checks every field and returns the first problem found, naming the field and its value.
     /// After `Ok`, every matrix has its dimensions and is symmetric positive definite, and every
-    /// number is finite.
+    /// number is finite. The checks of Problem 1's specification are [`ProblemSpec::check`]'s
+    /// (the same as for a specification built in code); those of the robot, the sensor, the
+    /// covariance tables and the experiment are the file's own.
+    ///
+    /// [`ProblemSpec::check`]: crate::problem::ProblemSpec
     pub fn validate(&self) -> Result<(), ScenarioError> {
         self.check_finite()?;
         self.check_robot()?;
         self.check_sensor()?;
-        self.check_bounds()?;
-        self.check_estimation()?;
-        self.check_spline()?;
-        self.check_timing()?;
-        self.check_horizon()?;
-        self.check_settings()?;
+        self.check_initial_covariance()?;
+        self.problem_spec().check(&self.robot.declaration())?;
+        self.check_start_off_markers()?;
+        if let TimingLaw::ConstantSpeed { speed } = self.timing {
+            self.check_speed_in_bounds(speed)?;
+        }
         self.check_experiment()
     }
 
-    /// No NaN or infinity anywhere.
+    /// No NaN or infinity in the robot, the sensor or the covariance tables.
     fn check_finite(&self) -> Check {
         if let RobotConfig::PlanarQuadrotor { mass, inertia, gravity } = self.robot {
             finite("robot.mass", mass)?;
@@ -56,33 +47,7 @@ impl Scenario {
             finite_all(&format!("sensor.markers[{i}]"), marker)?;
         }
         finite_covariance("sensor.noise_covariance", &self.sensor.noise_covariance)?;
-        let estimation = &self.estimation;
-        finite_all("estimation.initial_state", &estimation.initial_state)?;
-        finite_covariance("estimation.initial_covariance", &estimation.initial_covariance)?;
-        if let Some(variances) = &estimation.extended_prior_variance {
-            finite_all("estimation.extended_prior_variance", variances)?;
-        }
-        for (table, bounds) in [("state", &self.bounds.state), ("input", &self.bounds.input)] {
-            for (name, bound) in bounds {
-                finite_all(&format!("bounds.{table}.{name}"), bound)?;
-            }
-        }
-        if let TimingLaw::ConstantSpeed { speed } = self.timing {
-            finite("timing.speed", speed)?;
-        }
-        let solver = &self.solver;
-        let scalars = [
-            ("bounds.singularity_margin", self.bounds.singularity_margin),
-            ("horizon.duration", self.horizon.duration),
-            ("horizon.step", self.horizon.step),
-            ("information.mu", self.information.mu),
-            ("solver.ftol_rel", solver.ftol_rel),
-            ("solver.xtol_rel", solver.xtol_rel),
-            ("solver.max_seconds", solver.max_seconds),
-            ("solver.constraint_tolerance", solver.constraint_tolerance),
-            ("random.step", self.random.step),
-        ];
-        scalars.iter().try_for_each(|&(field, value)| finite(field, value))
+        finite_covariance("estimation.initial_covariance", &self.estimation.initial_covariance)
     }
 
     /// Physical parameters are positive; the car's steering bounds stay inside `(-pi/2, pi/2)`,
@@ -140,49 +105,16 @@ impl Scenario {
         check_covariance("sensor.noise_covariance", noise, markers.len(), "one per marker")
     }
 
-    /// Bounds name real components, are ordered, and the singularity margin is positive.
-    fn check_bounds(&self) -> Check {
+    /// P0, as the file writes it, is an n x n covariance.
+    fn check_initial_covariance(&self) -> Check {
         let robot = &self.robot;
-        let state = (robot.state_names(), "state");
-        check_box("bounds.state", &self.bounds.state, state, robot.kind())?;
-        let input = (robot.input_names(), "input");
-        check_box("bounds.input", &self.bounds.input, input, robot.kind())?;
-        positive("bounds.singularity_margin", self.bounds.singularity_margin)
-    }
-
-    /// q0 has length n, lies inside the state bounds and off the markers; P0 is an n x n
-    /// covariance; the extended prior variances are positive, one per extra state.
-    fn check_estimation(&self) -> Check {
-        let robot = &self.robot;
-        let (n, names) = (robot.state_dim(), robot.state_names());
-        let reason = format!("one per component of the {} state {}", robot.kind(), names.join(", "));
-        let q0 = &self.estimation.initial_state;
-        if q0.len() != n {
-            return Err(dimension("estimation.initial_state", n, q0.len(), &reason));
-        }
-        self.check_start_in_bounds()?;
-        self.check_start_off_markers()?;
-        let covariance = &self.estimation.initial_covariance;
-        check_covariance("estimation.initial_covariance", covariance, n, &reason)?;
-        self.check_extended_prior()
-    }
-
-    /// Each bounded component of q0 lies inside its bound.
-    fn check_start_in_bounds(&self) -> Check {
-        let names = self.robot.state_names();
-        for (name, &[lower, upper]) in &self.bounds.state {
-            let Some(index) = names.iter().position(|known| known == name) else {
-                continue;
-            };
-            let Some(&value) = self.estimation.initial_state.get(index) else {
-                continue;
-            };
-            if value < lower || value > upper {
-                let message = format!("= {value} ({name}) is outside bounds.state.{name} = [{lower}, {upper}]");
-                return Err(invalid(format!("estimation.initial_state[{index}]"), message));
-            }
-        }
-        Ok(())
+        let reason = format!("one per component of the {} state {}", robot.kind(), robot.state_names().join(", "));
+        check_covariance(
+            "estimation.initial_covariance",
+            &self.estimation.initial_covariance,
+            robot.state_dim(),
+            &reason,
+        )
     }
 
     /// The start position (the first two components of q0) is not on a marker.
@@ -206,72 +138,6 @@ impl Scenario {
         Ok(())
     }
 
-    /// One positive variance per extended state absent from q.
-    fn check_extended_prior(&self) -> Check {
-        let Some(variances) = &self.estimation.extended_prior_variance else {
-            return Ok(());
-        };
-        let field = "estimation.extended_prior_variance";
-        let extras = self.robot.extended_names();
-        if variances.len() != extras.len() {
-            let reason = format!("one per extended state absent from q: {}", extras.join(", "));
-            return Err(dimension(field, extras.len(), variances.len(), &reason));
-        }
-        let mut entries = variances.iter().enumerate();
-        entries.try_for_each(|(i, &variance)| positive(&format!("{field}[{i}]"), variance))
-    }
-
-    /// The degree suits the control points and the relative degree.
-    fn check_spline(&self) -> Check {
-        let (degree, points) = (self.spline.degree, self.spline.control_points);
-        let (r, kind) = (self.robot.relative_degree(), self.robot.kind());
-        if degree == 0 {
-            return Err(invalid("spline.degree", "= 0 must be at least 1"));
-        }
-        if degree >= points {
-            let message = format!("= {degree} must be smaller than spline.control_points = {points}");
-            return Err(invalid("spline.degree", message));
-        }
-        if points > MAX_CONTROL_POINTS {
-            let message = format!("= {points} is more than the {MAX_CONTROL_POINTS} supported");
-            return Err(invalid("spline.control_points", message));
-        }
-        if degree > MAX_DEGREE {
-            let message = format!("= {degree} is more than the {MAX_DEGREE} supported");
-            return Err(invalid("spline.degree", message));
-        }
-        if degree < r {
-            let message = format!(
-                "= {degree} must be at least the relative degree {r} of the {kind}: \
-                 the inputs need derivatives of the flat output up to order {r}"
-            );
-            return Err(invalid("spline.degree", message));
-        }
-        if points < r + 2 {
-            let message = format!(
-                "= {points} must be at least {} (relative degree {r} + 2): the start pins {r} \
-                 control points and at least two must stay free",
-                r + 2
-            );
-            return Err(invalid("spline.control_points", message));
-        }
-        Ok(())
-    }
-
-    /// The constant-speed law has a positive, admissible speed and a robot of relative degree 2.
-    fn check_timing(&self) -> Check {
-        let TimingLaw::ConstantSpeed { speed } = self.timing else {
-            return Ok(());
-        };
-        positive("timing.speed", speed)?;
-        let (r, kind) = (self.robot.relative_degree(), self.robot.kind());
-        if r != 2 {
-            let message = format!("= constant_speed requires a robot of relative degree 2; {kind} has {r}");
-            return Err(invalid("timing.law", message));
-        }
-        self.check_speed_in_bounds(speed)
-    }
-
     /// Under the constant-speed law the unicycle's `v` equals the speed at every sample, so the
     /// speed must satisfy the bounds on `v` and the singularity margin.
     fn check_speed_in_bounds(&self, speed: f64) -> Check {
@@ -289,56 +155,6 @@ impl Scenario {
             return Err(invalid("timing.speed", message));
         }
         Ok(())
-    }
-
-    /// T and dT are positive, dT divides T, and the number of steps is sensible.
-    fn check_horizon(&self) -> Check {
-        let (duration, step) = (self.horizon.duration, self.horizon.step);
-        positive("horizon.duration", duration)?;
-        positive("horizon.step", step)?;
-        if step > duration {
-            let message = format!("= {step} exceeds horizon.duration = {duration}");
-            return Err(invalid("horizon.step", message));
-        }
-        let ratio = duration / step;
-        if (ratio - ratio.round()).abs() > DIVISION_TOLERANCE * ratio {
-            let message = format!("= {step} does not divide horizon.duration = {duration}");
-            return Err(invalid("horizon.step", message));
-        }
-        if ratio > MAX_STEPS {
-            let message = format!(
-                "= {step} gives {ratio:e} steps over horizon.duration = {duration}, \
-                 more than {MAX_STEPS:e}"
-            );
-            return Err(invalid("horizon.step", message));
-        }
-        super::check_plan_memory(ratio.round() as usize, 1, "horizon.step")
-    }
-
-    /// Objective, solver and random-path settings are positive.
-    fn check_settings(&self) -> Check {
-        let solver = &self.solver;
-        positive("information.mu", self.information.mu)?;
-        positive("solver.ftol_rel", solver.ftol_rel)?;
-        positive("solver.xtol_rel", solver.xtol_rel)?;
-        positive("solver.constraint_tolerance", solver.constraint_tolerance)?;
-        positive("solver.max_seconds", solver.max_seconds)?;
-        if let Some(limit) = solver.max_evaluations {
-            at_least_one("solver.max_evaluations", limit)?;
-        }
-        if let Some(limit) = solver.max_iterations {
-            at_least_one("solver.max_iterations", limit)?;
-            if solver.max_evaluations.is_some() {
-                let message = format!("= {limit} is the former name of solver.max_evaluations: give one of them");
-                return Err(invalid("solver.max_iterations", message));
-            }
-        }
-        at_least_one("solver.block_samples", solver.block_samples)?;
-        if let Some(samples) = solver.state_block_samples {
-            at_least_one("solver.state_block_samples", samples)?;
-        }
-        positive("random.step", self.random.step)?;
-        at_least_one("random.max_attempts", self.random.max_attempts)
     }
 
     /// Counts are at least one; methods are known, distinct and not empty.

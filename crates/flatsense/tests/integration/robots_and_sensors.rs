@@ -5,9 +5,9 @@
 //! `adjoint_gradients.rs`, `jacobians.rs` and `flat_roundtrip.rs`, over every shipped scenario).
 
 use crate::common::{car_problem, quadrotor_position_problem, unicycle_bearing_problem};
-use crate::scenario_errors::{assert_rejected, unicycle, with};
+use crate::scenario_errors::{assert_rejected, rejection, unicycle, with};
 use flatsense::estimate::{Estimator, EstimatorKind, execute, measurements, run_estimator};
-use flatsense::model::{FlatSystem, ModelError, Unicycle};
+use flatsense::model::{Car, FlatSystem, ModelError, Unicycle};
 use flatsense::plan::plan;
 use flatsense::problem::Problem;
 use flatsense::scenario::Scenario;
@@ -166,6 +166,45 @@ fn a_bearing_sensor_on_a_robot_without_heading_is_rejected() {
         .expect_err("no heading");
     assert_eq!(error.to_string(), "sensor.kind: = \"bearing\" needs a heading, and the headless robot declares none");
     assert!(Problem::new(Unicycle, bearing, spec).is_ok(), "the unicycle has a heading");
+}
+
+/// A change to a problem specification.
+type Edit = fn(&mut flatsense::ProblemSpec);
+
+#[test]
+fn a_problem_spec_built_in_code_is_checked_as_the_file_is() {
+    // each mistake, made in the car's specification and in its scenario file, gets one error
+    let text = Scenario::builtin("car").expect("the car is built in");
+    let scenario = Scenario::from_toml_str(text).expect("the car scenario is valid");
+    let (sensor, base) = (scenario.sensor().expect("a sensor"), scenario.problem_spec());
+    let mistakes: [(&str, Value, Edit); 8] = [
+        ("spline.degree", Value::Integer(2), |s| s.spline_degree = 2),
+        ("spline.control_points", Value::Integer(4), |s| s.control_points = 4),
+        ("horizon.step", Value::Float(0.3), |s| s.step = 0.3),
+        ("estimation.initial_state", floats(&[20.0, 1.0, 0.0, 0.0]), |s| s.initial_state[0] = 20.0),
+        ("estimation.extended_prior_variance", floats(&[0.01]), |s| s.extended_prior_variances = vec![0.01]),
+        ("bounds.state.phi", floats(&[0.5, -0.5]), |s| {
+            s.state_bounds.insert("phi".into(), [0.5, -0.5]);
+        }),
+        ("bounds.input.omega", floats(&[0.0, 1.0]), |s| {
+            s.input_bounds.insert("omega".into(), [0.0, 1.0]);
+        }),
+        ("information.mu", Value::Float(-1.0), |s| s.mu = -1.0),
+    ];
+    for (field, value, edit) in mistakes {
+        let mut spec = base.clone();
+        edit(&mut spec);
+        let error = Problem::new(Car::default(), sensor.clone(), spec).expect_err(field).to_string();
+        let in_file = rejection(&with(text, field, value)).to_string();
+        assert_eq!(error, in_file, "{field}");
+        assert!(error.contains(field.rsplit_once('.').map_or(field, |(_, key)| key)), "{field}: {error}");
+    }
+    // a prior that is not positive definite, which a file cannot write in the matrix form
+    let mut spec = base.clone();
+    spec.initial_covariance[(0, 1)] = 1.0;
+    spec.initial_covariance[(1, 0)] = 1.0;
+    let error = Problem::new(Car::default(), sensor, spec).expect_err("an indefinite prior").to_string();
+    assert!(error.contains("estimation.initial_covariance") && error.contains("positive definite"), "{error}");
 }
 
 /// Plans `method` from the first seeded random start, executes the plan and runs both filters
