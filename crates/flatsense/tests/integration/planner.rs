@@ -223,29 +223,19 @@ fn assert_honest(label: &str, o: &PlanOutcome) {
 }
 
 #[test]
-fn bounds_that_exclude_the_start_are_rejected_by_validation_and_by_the_random_draw() {
-    let text =
-        edited("unicycle", &[("x = [0.0, 15.0]", "x = [0.0, 5.0]"), ("max_attempts = 20000", "max_attempts = 300")]);
+fn bounds_that_exclude_the_start_are_rejected_by_validation_and_by_the_constructor() {
+    let text = edited("unicycle", &[("x = [0.0, 15.0]", "x = [0.0, 5.0]")]);
     let error = Scenario::from_toml_str(&text).expect_err("q0 x = 14 lies outside x = [0, 5]");
     assert_eq!(error.field(), Some("estimation.initial_state[0]"), "{error}");
     assert!(error.to_string().contains("bounds.state.x"), "{error}");
 
-    // the same scenario without validation (a library user may skip it): the problem builds,
-    // no random path is feasible, and a given path is reported infeasible
+    // the same scenario without validation (a library user may skip it): the problem's
+    // constructor runs the same check
     let unchecked: Scenario = toml::from_str(&text).expect("the text is well formed");
-    let problem = AnyProblem::from_scenario(&unchecked).expect("the problem builds");
-    match problem.plan(Method::AsFl, InitialGuess::Random { seed: 1, index: 0 }) {
-        Err(Error::Invalid { field, message }) => {
-            assert_eq!(field, "random.max_attempts", "{message}");
-            assert!(message.contains("no feasible random path"), "{message}");
-        }
-        other => panic!("a random start inside x = [0, 5] from x = 14: {other:?}"),
+    match AnyProblem::from_scenario(&unchecked) {
+        Err(Error::Scenario(e)) => assert_eq!(e, error),
+        other => panic!("a start outside x = [0, 5] built a problem: {:?}", other.map(|_| ())),
     }
-    let path: Vec<Vec<f64>> = UNICYCLE_PATH.iter().map(|p| p.to_vec()).collect();
-    let o = problem.plan(Method::AsFl, InitialGuess::Points(&path)).expect("the guess agrees with the start");
-    assert_honest("x = [0, 5]", &o);
-    assert_eq!(o.status, Status::Infeasible);
-    assert!(o.max_violation >= 9.0 - 1e-9, "x(t0) = 14 exceeds 5 by 9, max_violation {}", o.max_violation);
 }
 
 #[test]
