@@ -344,6 +344,11 @@ fn bad_inputs_exit_2_without_panic_or_output() {
     // unknown method
     failure(&["experiment", "unicycle", "--methods", "random,bogus", "--paths", "1", "--out", &out_s], &["bogus"]);
     failure(&["plan", "unicycle", "--method", "bogus", "--out", &plan_out_s], &["bogus"]);
+    // unknown or repeated estimator
+    let args = ["experiment", "unicycle", "--estimators", "ekf,kalman", "--paths", "1", "--out", &out_s];
+    failure(&args, &["--estimators", "kalman", "flat_ekf_linearized"]);
+    let args = ["experiment", "unicycle", "--estimators", "ekf,ekf", "--paths", "1", "--out", &out_s];
+    failure(&args, &["--estimators", "twice"]);
     // no paths
     failure(&["experiment", "unicycle", "--paths", "0", "--out", &out_s], &["--paths"]);
     // a scenario with an unknown key

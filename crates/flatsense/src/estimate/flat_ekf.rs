@@ -1,33 +1,75 @@
-//! The `flat_ekf` estimator (DESIGN.md section 7; the letter's observer for AS-FL paths): an EKF
-//! on the Brunovsky state `eta = F_eta(q_e)` of system (8), `eta' = A_b eta + B_b v`, measured
-//! through `z = h(F_eta^-1(eta))`.
+//! The flat filters (DESIGN.md section 7; the letter's observer for AS-FL paths): EKFs on the
+//! Brunovsky state `eta = F_eta(q_e)` of system (8), `eta' = A_b eta + B_b v`, measured through
+//! `z = h(F_eta^-1(eta))`, which differ in their prediction ([`FlatPropagation`]):
 //!
-//! - Prediction: the *linear* Brunovsky model driven by `v_hat = E(q_hat_e) u_e + Gamma(q_hat_e)`,
-//!   the applied (planned) extended input seen through the current estimate
-//!   `q_hat_e = F_eta^-1(eta_hat)`. The mean is integrated by RK4 (`v_hat` at each stage's
-//!   state, so the mean follows the extended dynamics exactly up to the integrator); the
-//!   covariance by the transition matrix of (8), `Phi = exp(A_b dT)` in closed form, i.e. as if
-//!   `v` were exogenous: the dependence of `v_hat` on `eta` is not linearised.
-//! - Update: `H_eta = H_pose J_pose` (the sensed components' rows of `J_eta = d q_e / d eta`),
-//!   Joseph form.
-//! - Output: `q_hat` = leading `n` components of `F_eta^-1(eta_hat)`, and its covariance by the
-//!   letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T` (leading `n x n` block), exact only for a
-//!   linear `F_eta`.
+//! - `flat_ekf` ([`FlatPropagation::Planned`], the letter's, literally): the linear Brunovsky
+//!   model driven by the *planned* flat input `v_plan = xi^(r)(t)`, mean and covariance by
+//!   `Phi = exp(A_b dT)`: `eta_hat <- eta_plan(t+dT) + Phi (eta_hat - eta_plan(t))`,
+//!   `P_eta <- Phi P_eta Phi^T`. Exact when the truth follows the plan: it relies on that.
+//! - `flat_ekf_linearized` ([`FlatPropagation::Linearized`]): the mean by RK4 of
+//!   `eta' = A_b eta + B_b V(eta, u_e)` with `V(eta, u_e) = E(q_e) u_e + Gamma(q_e)` at
+//!   `q_e = F_eta^-1(eta)` and the applied extended input `u_e`, the covariance by the exact
+//!   Jacobian of that RK4 step (dual numbers): the consistent EKF in Brunovsky coordinates.
+//! - `flat_ekf_applied` ([`FlatPropagation::Applied`]): the same mean, the covariance by
+//!   `exp(A_b dT)` as if `v` were exogenous; the term `B_b dV/d eta` of the true error dynamics
+//!   is dropped.
+//!
+//! All three update with `H_eta = H_pose J_pose` (the sensed components' rows of
+//! `J_eta = d q_e / d eta`), Joseph form, and return `q_hat` = leading `n` components of
+//! `F_eta^-1(eta_hat)` with its covariance by the letter's eq. (11), `P_qe ~= J_eta P_eta J_eta^T`
+//! (leading `n x n` block), exact only for a linear `F_eta`.
 
 use super::kalman::{UpdateScratch, innovation, joseph_update};
 use super::{EstimateError, Estimator, EstimatorKind};
+use crate::Real;
 use crate::linalg::brunovsky_exp;
 use crate::model::FlatSystem;
 use crate::sensor::{Sensed, Sensor};
 use nalgebra::{DVector, SMatrix, SVector};
+use num_dual::{DualSVec64, jacobian};
 
 /// Singularity margins at or below this value count as singular (as when sampling a trajectory).
 const SINGULAR_MARGIN: f64 = 1e-12;
 
-/// The `flat_ekf`: estimate `eta_hat` and covariance `P_eta` of the Brunovsky state, with the
+/// How a flat filter predicts (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FlatPropagation {
+    /// `flat_ekf`: the Brunovsky model driven by the planned flat input (the letter's)
+    Planned,
+    /// `flat_ekf_linearized`: the applied input through the estimate, its exact Jacobian
+    Linearized,
+    /// `flat_ekf_applied`: the applied input through the estimate, the covariance by `exp(A_b dT)`
+    Applied,
+}
+
+impl FlatPropagation {
+    /// The estimator of this propagation.
+    pub fn kind(self) -> EstimatorKind {
+        match self {
+            Self::Planned => EstimatorKind::FlatEkf,
+            Self::Linearized => EstimatorKind::FlatEkfLinearized,
+            Self::Applied => EstimatorKind::FlatEkfApplied,
+        }
+    }
+}
+
+/// What one prediction step of a flat filter may read: the applied extended inputs at the step's
+/// start, middle and end (left limit), and the planned Brunovsky states at its start and end.
+#[derive(Debug, Clone, Copy)]
+pub struct FlatStep<'a, const K: usize, const NE: usize> {
+    /// `u_e(t)`, `u_e(t + dT/2)`, `u_e(t + dT-)`
+    pub extended_inputs: [&'a SVector<f64, K>; 3],
+    /// `eta_plan(t)`, `eta_plan(t + dT)`
+    pub planned_eta: [SVector<f64, NE>; 2],
+    /// `dT`, s
+    pub dt: f64,
+}
+
+/// A flat filter: estimate `eta_hat` and covariance `P_eta` of the Brunovsky state, with the
 /// extended state `q_hat_e = F_eta^-1(eta_hat)` and `J_eta` there kept up to date.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatEkf<const N: usize, const K: usize, const NE: usize> {
+    propagation: FlatPropagation,
     eta_hat: SVector<f64, NE>,
     p_eta: SMatrix<f64, NE, NE>,
     qe_hat: SVector<f64, NE>,
@@ -37,11 +79,16 @@ pub struct FlatEkf<const N: usize, const K: usize, const NE: usize> {
 }
 
 impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
-    /// A filter at `t0` from an estimate `qe_hat0` of the extended state (`q_hat0` followed by the
-    /// extended states absent from `q`) with covariance `P_qe0` (e.g. `blkdiag(P0, extra
-    /// variances)`): `eta_hat0 = F_eta(qe_hat0)`, `P_eta0 = J_eta^-1 P_qe0 J_eta^-T` with
-    /// `J_eta^-1 = d F_eta / d q_e` at `qe_hat0`.
-    pub fn new<M>(model: &M, qe_hat0: &SVector<f64, NE>, p_qe0: &SMatrix<f64, NE, NE>) -> Result<Self, EstimateError>
+    /// A filter at `t0` predicting by `propagation`, from an estimate `qe_hat0` of the extended
+    /// state (`q_hat0` followed by the extended states absent from `q`) with covariance `P_qe0`
+    /// (e.g. `blkdiag(P0, extra variances)`): `eta_hat0 = F_eta(qe_hat0)`,
+    /// `P_eta0 = J_eta^-1 P_qe0 J_eta^-T` with `J_eta^-1 = d F_eta / d q_e` at `qe_hat0`.
+    pub fn new<M>(
+        model: &M,
+        propagation: FlatPropagation,
+        qe_hat0: &SVector<f64, NE>,
+        p_qe0: &SMatrix<f64, NE, NE>,
+    ) -> Result<Self, EstimateError>
     where
         M: FlatSystem<N, K, NE>,
     {
@@ -49,6 +96,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let j_inv = model.eta_jacobian_inverse(qe_hat0);
         let p = j_inv * p_qe0 * j_inv.transpose();
         let mut filter = Self {
+            propagation,
             eta_hat,
             p_eta: (p + p.transpose()) * 0.5,
             qe_hat: SVector::zeros(),
@@ -58,6 +106,11 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         };
         filter.refresh(model)?;
         Ok(filter)
+    }
+
+    /// How this filter predicts.
+    pub fn propagation(&self) -> FlatPropagation {
+        self.propagation
     }
 
     /// The estimate `eta_hat` of the Brunovsky state.
@@ -75,38 +128,74 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         &self.qe_hat
     }
 
+    /// `J_eta = d q_e / d eta` at `eta_hat`.
+    pub fn eta_jacobian(&self) -> &SMatrix<f64, NE, NE> {
+        &self.j_eta
+    }
+
     /// The covariance of the extended state by the letter's eq. (11), `J_eta P_eta J_eta^T`.
     pub fn extended_covariance(&self) -> SMatrix<f64, NE, NE> {
         let p = self.j_eta * self.p_eta * self.j_eta.transpose();
         (p + p.transpose()) * 0.5
     }
 
-    /// Prediction over one step of `dt` seconds with the extended inputs `ue0`, `ue_mid`, `ue1`
-    /// at the step's start, middle and end: RK4 of `eta' = A_b eta + B_b v_hat(eta)` for the
-    /// mean, `P_eta <- Phi P_eta Phi^T` with `Phi = exp(A_b dT)`. No process noise.
-    pub fn predict<M>(
-        &mut self,
-        model: &M,
-        ue0: &SVector<f64, K>,
-        ue_mid: &SVector<f64, K>,
-        ue1: &SVector<f64, K>,
-        dt: f64,
-    ) -> Result<(), EstimateError>
+    /// Prediction over one step (see [`FlatPropagation`] for what each filter reads of `step`).
+    /// No process noise.
+    pub fn predict<M>(&mut self, model: &M, step: &FlatStep<'_, K, NE>) -> Result<(), EstimateError>
     where
         M: FlatSystem<N, K, NE>,
     {
-        let step = self.step;
-        let eta = self.eta_hat;
-        let k1 = brunovsky_rate(model, &eta, ue0, step)?;
-        let k2 = brunovsky_rate(model, &(eta + k1 * (0.5 * dt)), ue_mid, step)?;
-        let k3 = brunovsky_rate(model, &(eta + k2 * (0.5 * dt)), ue_mid, step)?;
-        let k4 = brunovsky_rate(model, &(eta + k3 * dt), ue1, step)?;
-        self.eta_hat = eta + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
-        let phi = brunovsky_exp::<NE>(K, dt);
-        let p = phi * self.p_eta * phi.transpose();
+        let phi = brunovsky_exp::<NE>(K, step.dt);
+        let transition = match self.propagation {
+            FlatPropagation::Planned => {
+                let [start, end] = &step.planned_eta;
+                self.eta_hat = end + phi * (self.eta_hat - start);
+                phi
+            }
+            FlatPropagation::Applied => {
+                self.eta_hat = self.applied_mean(model, step)?;
+                phi
+            }
+            FlatPropagation::Linearized => {
+                let mean = self.applied_mean(model, step)?;
+                let lift = |u: &SVector<f64, K>| u.map(DualSVec64::<NE>::from_re);
+                let [u0, u_mid, u1] = step.extended_inputs.map(lift);
+                let (_, f) = jacobian(|eta| rk4_brunovsky(model, &eta, [&u0, &u_mid, &u1], step.dt), &self.eta_hat);
+                self.eta_hat = mean;
+                f
+            }
+        };
+        let p = transition * self.p_eta * transition.transpose();
         self.p_eta = (p + p.transpose()) * 0.5;
         self.step += 1;
         self.refresh(model)
+    }
+
+    /// RK4 of `eta' = A_b eta + B_b V(eta, u_e)` from `eta_hat` with the applied extended inputs,
+    /// checking the singularity and finiteness at every stage.
+    fn applied_mean<M>(&self, model: &M, step: &FlatStep<'_, K, NE>) -> Result<SVector<f64, NE>, EstimateError>
+    where
+        M: FlatSystem<N, K, NE>,
+    {
+        let (kind, at) = (self.propagation.kind(), self.step);
+        let rate = |eta: &SVector<f64, NE>, ue: &SVector<f64, K>| {
+            let qe = model.eta_to_extended(eta);
+            let margin = model.singularity_margin(&qe);
+            if margin.is_nan() || margin <= SINGULAR_MARGIN {
+                return Err(EstimateError::SingularDecoupling { filter: kind, step: at, margin });
+            }
+            let rate = brunovsky_rate(model, eta, ue);
+            match rate.iter().all(|x| x.is_finite()) {
+                true => Ok(rate),
+                false => Err(EstimateError::NonFinite { filter: kind, quantity: "flat input v_hat", step: at }),
+            }
+        };
+        let ([u0, u_mid, u1], dt, eta) = (step.extended_inputs, step.dt, self.eta_hat);
+        let k1 = rate(&eta, u0)?;
+        let k2 = rate(&(eta + k1 * (0.5 * dt)), u_mid)?;
+        let k3 = rate(&(eta + k2 * (0.5 * dt)), u_mid)?;
+        let k4 = rate(&(eta + k3 * dt), u1)?;
+        Ok(eta + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0))
     }
 
     /// Update with the measurements `z` taken now: `z = h(pose(F_eta^-1(eta)))`,
@@ -117,7 +206,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         M: FlatSystem<N, K, NE>,
         S: Sensor,
     {
-        let (filter, step) = (EstimatorKind::FlatEkf, self.step);
+        let (filter, step) = (self.propagation.kind(), self.step);
         let q_hat = SVector::<f64, N>::from_fn(|i, _| self.qe_hat[i]);
         innovation(sensor, z, &model.pose_of_state(&q_hat), filter, step, &mut self.scratch)?;
         let UpdateScratch { rows, innovation } = &self.scratch;
@@ -142,8 +231,8 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
     where
         M: FlatSystem<N, K, NE>,
     {
-        let non_finite =
-            |quantity| EstimateError::NonFinite { filter: EstimatorKind::FlatEkf, quantity, step: self.step };
+        let filter = self.propagation.kind();
+        let non_finite = |quantity| EstimateError::NonFinite { filter, quantity, step: self.step };
         if self.eta_hat.iter().any(|x| !x.is_finite()) {
             return Err(non_finite("estimate eta"));
         }
@@ -153,7 +242,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let qe = model.eta_to_extended(&self.eta_hat);
         let margin = model.singularity_margin(&qe);
         if margin.is_nan() || margin <= SINGULAR_MARGIN {
-            return Err(EstimateError::SingularDecoupling { step: self.step, margin });
+            return Err(EstimateError::SingularDecoupling { filter, step: self.step, margin });
         }
         let j = model.eta_jacobian(&self.eta_hat);
         if qe.iter().chain(j.iter()).any(|x| !x.is_finite()) {
@@ -165,37 +254,53 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
     }
 }
 
-/// `A_b eta + B_b v_hat` with `v_hat = E(q_e) u_e + Gamma(q_e)` at `q_e = F_eta^-1(eta)`.
-fn brunovsky_rate<M, const N: usize, const K: usize, const NE: usize>(
+/// `A_b eta + B_b V(eta, u_e)` with `V = E(q_e) u_e + Gamma(q_e)` at `q_e = F_eta^-1(eta)`.
+fn brunovsky_rate<M, T: Real, const N: usize, const K: usize, const NE: usize>(
     model: &M,
-    eta: &SVector<f64, NE>,
-    ue: &SVector<f64, K>,
-    step: usize,
-) -> Result<SVector<f64, NE>, EstimateError>
+    eta: &SVector<T, NE>,
+    ue: &SVector<T, K>,
+) -> SVector<T, NE>
 where
     M: FlatSystem<N, K, NE>,
 {
     let qe = model.eta_to_extended(eta);
-    let margin = model.singularity_margin(&qe);
-    if margin.is_nan() || margin <= SINGULAR_MARGIN {
-        return Err(EstimateError::SingularDecoupling { step, margin });
-    }
     let (e, gamma) = model.decoupling(&qe);
-    let v = e * ue + gamma;
-    let mut rate = SVector::<f64, NE>::zeros();
-    rate.fixed_rows_mut::<K>(NE - K).copy_from(&v);
+    let mut rate = SVector::<T, NE>::from_element(T::cst(0.0));
+    for i in 0..K {
+        let mut v = gamma[i];
+        for j in 0..K {
+            v += e[(i, j)] * ue[j];
+        }
+        rate[NE - K + i] = v;
+    }
     for i in 0..NE - K {
         rate[i] = eta[i + K];
     }
-    if rate.iter().any(|x| !x.is_finite()) {
-        return Err(EstimateError::NonFinite { filter: EstimatorKind::FlatEkf, quantity: "flat input v_hat", step });
-    }
-    Ok(rate)
+    rate
+}
+
+/// One RK4 step of `eta' = A_b eta + B_b V(eta, u_e)` (inputs at the start, middle and end).
+fn rk4_brunovsky<M, T: Real, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    eta: &SVector<T, NE>,
+    [u0, u_mid, u1]: [&SVector<T, K>; 3],
+    dt: f64,
+) -> SVector<T, NE>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let (half, whole, sixth) = (T::cst(0.5 * dt), T::cst(dt), T::cst(dt / 6.0));
+    let k1 = brunovsky_rate(model, eta, u0);
+    let k2 = brunovsky_rate(model, &(eta + k1.map(|x| x * half)), u_mid);
+    let k3 = brunovsky_rate(model, &(eta + k2.map(|x| x * half)), u_mid);
+    let k4 = brunovsky_rate(model, &(eta + k3.map(|x| x * whole)), u1);
+    let two = T::cst(2.0);
+    eta + SVector::<T, NE>::from_fn(|i, _| (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * sixth)
 }
 
 impl<const N: usize, const K: usize, const NE: usize> Estimator<N> for FlatEkf<N, K, NE> {
     fn kind(&self) -> EstimatorKind {
-        EstimatorKind::FlatEkf
+        self.propagation.kind()
     }
     fn step(&self) -> usize {
         self.step
@@ -223,10 +328,24 @@ mod tests {
         (PlanarQuadrotor::default(), qe, SMatrix::from_diagonal(&SVector::from(variances)))
     }
 
+    /// `exp(A_b dT)` of the quadrotor's Brunovsky chain, by nalgebra's matrix exponential.
+    fn quadrotor_transition(dt: f64) -> SMatrix<f64, 8, 8> {
+        let mut ab = SMatrix::<f64, 8, 8>::zeros();
+        for i in 0..6 {
+            ab[(i, i + 2)] = 1.0;
+        }
+        (ab * dt).exp()
+    }
+
+    /// A step with the constant extended input `ue` and the planned Brunovsky states `planned`.
+    fn step<'a>(ue: &'a SVector<f64, 2>, planned: [SVector<f64, 8>; 2], dt: f64) -> FlatStep<'a, 2, 8> {
+        FlatStep { extended_inputs: [ue, ue, ue], planned_eta: planned, dt }
+    }
+
     #[test]
     fn at_the_start_eq_11_returns_the_prior() {
         let (model, qe, p) = quadrotor_start();
-        let filter = FlatEkf::<6, 2, 8>::new(&model, &qe, &p).expect("regular start");
+        let filter = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Planned, &qe, &p).expect("regular start");
         assert_relative_eq!(*filter.extended_estimate(), qe, epsilon = 1e-12);
         assert_relative_eq!(filter.extended_covariance(), p, epsilon = 1e-12);
         assert_relative_eq!(filter.q_hat(), qe.fixed_rows::<6>(0).into_owned(), epsilon = 1e-12);
@@ -235,13 +354,34 @@ mod tests {
     }
 
     #[test]
-    fn prediction_follows_the_extended_dynamics_and_the_brunovsky_transition() {
+    fn the_letters_filter_moves_by_the_plan_and_the_brunovsky_transition() {
         let (model, qe, p) = quadrotor_start();
-        let mut filter = FlatEkf::<6, 2, 8>::new(&model, &qe, &p).unwrap();
+        let mut filter = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Planned, &qe, &p).unwrap();
+        let (eta, p_eta) = (*filter.eta_hat(), *filter.eta_covariance());
+        let dt = 0.1;
+        let phi = quadrotor_transition(dt);
+        // a plan that starts 0.01 off the estimate in every component and ends elsewhere
+        let start = eta.map(|x| x + 0.01);
+        let end = phi * start + SVector::from_fn(|i, _| 0.02 * i as f64);
+        let ue = SVector::from([f64::NAN, f64::NAN]);
+        filter.predict(&model, &step(&ue, [start, end], dt)).expect("the applied input is not read");
+        assert_relative_eq!(*filter.eta_hat(), end + phi * (eta - start), epsilon = 1e-12);
+        assert_relative_eq!(*filter.eta_covariance(), phi * p_eta * phi.transpose(), epsilon = 1e-12);
+        // on the plan, the estimate stays on it
+        let mut on_plan = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Planned, &qe, &p).unwrap();
+        on_plan.predict(&model, &step(&ue, [eta, end], dt)).unwrap();
+        assert_relative_eq!(*on_plan.eta_hat(), end, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn the_applied_filter_follows_the_extended_dynamics_and_the_brunovsky_transition() {
+        let (model, qe, p) = quadrotor_start();
+        let mut filter = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Applied, &qe, &p).unwrap();
         let p_eta = *filter.eta_covariance();
         let ue = SVector::from([0.4, 0.05]);
         let dt = 0.01;
-        filter.predict(&model, &ue, &ue, &ue, dt).unwrap();
+        let nan = SVector::from_element(f64::NAN);
+        filter.predict(&model, &step(&ue, [nan, nan], dt)).expect("the plan is not read");
         // reference: the extended dynamics q_e' = J_eta (A_b eta + B_b v) by 200 RK4 substeps
         let mut reference = qe;
         let h = dt / 200.0;
@@ -254,14 +394,38 @@ mod tests {
         }
         // RK4 local error O(dT^5): ~1e-10 here (3e-7 at dT = 0.05)
         assert_relative_eq!(*filter.extended_estimate(), reference, epsilon = 1e-9);
-        // P_eta <- exp(A_b dT) P_eta exp(A_b dT)^T, against nalgebra's matrix exponential
-        let mut ab = SMatrix::<f64, 8, 8>::zeros();
-        for i in 0..6 {
-            ab[(i, i + 2)] = 1.0;
-        }
-        let phi = (ab * dt).exp();
+        let phi = quadrotor_transition(dt);
         assert_relative_eq!(*filter.eta_covariance(), phi * p_eta * phi.transpose(), epsilon = 1e-12);
         assert_eq!(filter.step(), 1);
+    }
+
+    #[test]
+    fn the_linearized_filter_propagates_by_the_jacobian_of_its_mean() {
+        let (model, qe, p) = quadrotor_start();
+        let ue = SVector::from([0.4, 0.05]);
+        let dt = 0.1;
+        let nan = SVector::from_element(f64::NAN);
+        let mean_from = |eta0: &SVector<f64, 8>| {
+            let mut f = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Applied, &model.eta_to_extended(eta0), &p)
+                .expect("regular");
+            f.eta_hat = *eta0;
+            f.applied_mean(&model, &step(&ue, [nan, nan], dt)).expect("regular")
+        };
+        let mut filter = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Linearized, &qe, &p).unwrap();
+        let (eta, p_eta) = (*filter.eta_hat(), *filter.eta_covariance());
+        filter.predict(&model, &step(&ue, [nan, nan], dt)).unwrap();
+        assert_relative_eq!(*filter.eta_hat(), mean_from(&eta), epsilon = 1e-12);
+        let mut f = SMatrix::<f64, 8, 8>::zeros();
+        for j in 0..8 {
+            let mut d = SVector::<f64, 8>::zeros();
+            d[j] = 1e-6;
+            f.set_column(j, &((mean_from(&(eta + d)) - mean_from(&(eta - d))) / 2e-6));
+        }
+        let expected = f * p_eta * f.transpose();
+        assert_relative_eq!(*filter.eta_covariance(), expected, epsilon = 1e-6, max_relative = 1e-6);
+        // it differs from the transition of the applied filter by the term B_b dV/d eta
+        let phi = quadrotor_transition(dt);
+        assert!((filter.eta_covariance() - phi * p_eta * phi.transpose()).norm() > 1e-3);
     }
 
     #[test]
@@ -269,7 +433,7 @@ mod tests {
         let (model, qe, p) = quadrotor_start();
         let sensor =
             RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0]], NoiseCovariance::Diagonal(vec![0.1; 2]), 0.1).unwrap();
-        let mut filter = FlatEkf::<6, 2, 8>::new(&model, &qe, &p).unwrap();
+        let mut filter = FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Planned, &qe, &p).unwrap();
         let (eta, p_eta) = (*filter.eta_hat(), *filter.eta_covariance());
         let z = DVector::from_vec(vec![10.1, 9.3]);
         filter.update(&model, &sensor, &z).unwrap();
@@ -300,22 +464,31 @@ mod tests {
     fn the_flatness_singularity_is_an_error() {
         let p = SMatrix::<f64, 4, 4>::identity() * 0.01;
         let at_rest = SVector::from([5.0, 5.0, 0.3, 0.0]);
-        assert!(matches!(
-            FlatEkf::<3, 2, 4>::new(&Unicycle, &at_rest, &p),
-            Err(EstimateError::SingularDecoupling { step: 0, .. })
-        ));
+        for propagation in [FlatPropagation::Planned, FlatPropagation::Linearized, FlatPropagation::Applied] {
+            assert!(matches!(
+                FlatEkf::<3, 2, 4>::new(&Unicycle, propagation, &at_rest, &p),
+                Err(EstimateError::SingularDecoupling { step: 0, .. })
+            ));
+        }
         let (model, mut qe, p8) = quadrotor_start();
         qe[6] = 0.0;
         assert!(matches!(
-            FlatEkf::<6, 2, 8>::new(&model, &qe, &p8),
+            FlatEkf::<6, 2, 8>::new(&model, FlatPropagation::Planned, &qe, &p8),
             Err(EstimateError::SingularDecoupling { step: 0, .. })
         ));
         // a non-finite input is reported, not propagated
-        let mut filter = FlatEkf::<3, 2, 4>::new(&Unicycle, &SVector::from([5.0, 5.0, 0.3, 1.0]), &p).unwrap();
+        let start = SVector::from([5.0, 5.0, 0.3, 1.0]);
+        let mut filter = FlatEkf::<3, 2, 4>::new(&Unicycle, FlatPropagation::Linearized, &start, &p).unwrap();
         let nan = SVector::from([f64::NAN, 0.0]);
+        let planned = [SVector::zeros(); 2];
+        let step = FlatStep { extended_inputs: [&nan, &nan, &nan], planned_eta: planned, dt: 0.1 };
         assert_eq!(
-            filter.predict(&Unicycle, &nan, &nan, &nan, 0.1),
-            Err(EstimateError::NonFinite { filter: EstimatorKind::FlatEkf, quantity: "flat input v_hat", step: 0 })
+            filter.predict(&Unicycle, &step),
+            Err(EstimateError::NonFinite {
+                filter: EstimatorKind::FlatEkfLinearized,
+                quantity: "flat input v_hat",
+                step: 0
+            })
         );
     }
 }

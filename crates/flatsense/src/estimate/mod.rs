@@ -3,8 +3,9 @@
 //!
 //! - [`run`]: the open-loop truth, the noisy measurements, a filter run and its final metrics;
 //! - [`ekf`]: the `ekf` on the original model;
-//! - [`flat_ekf`]: the letter's `flat_ekf` on the Brunovsky state, the covariance of `q` by
-//!   letter eq. (11);
+//! - [`ukf`]: the `ukf`, an unscented Kalman filter on the original model;
+//! - [`flat_ekf`]: the flat filters on the Brunovsky state (the letter's `flat_ekf`,
+//!   `flat_ekf_linearized`, `flat_ekf_applied`), the covariance of `q` by letter eq. (11);
 //! - `kalman`: the range innovation and the Joseph update the filters share.
 //!
 //! This module holds what every filter shares: the [`Estimator`] trait, the filter names, the
@@ -14,10 +15,14 @@ pub mod ekf;
 pub mod flat_ekf;
 mod kalman;
 pub mod run;
+pub mod ukf;
 
 pub use ekf::{Ekf, step_jacobian};
-pub use flat_ekf::FlatEkf;
-pub use run::{FilterRun, FilterSetup, execute, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf};
+pub use flat_ekf::{FlatEkf, FlatPropagation, FlatStep};
+pub use run::{
+    FilterRun, FilterSetup, execute, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf, run_ukf,
+};
+pub use ukf::Ukf;
 
 use crate::linalg::{spd_inverse, wrap_angle};
 use crate::model::FlatSystem;
@@ -31,19 +36,54 @@ use thiserror::Error;
 pub enum EstimatorKind {
     /// `ekf`: EKF on the original nonlinear model ([`Ekf`]).
     Ekf,
-    /// `flat_ekf`: EKF on the Brunovsky state `eta` ([`FlatEkf`]).
+    /// `flat_ekf`: the letter's flat EKF, the Brunovsky model driven by the planned flat input
+    /// ([`FlatPropagation::Planned`]).
     FlatEkf,
+    /// `flat_ekf_linearized`: the flat EKF with the covariance by the Jacobian of the Brunovsky
+    /// dynamics at the applied input ([`FlatPropagation::Linearized`]).
+    FlatEkfLinearized,
+    /// `flat_ekf_applied`: the applied input through the estimate, the covariance by
+    /// `exp(A_b dT)` ([`FlatPropagation::Applied`]).
+    FlatEkfApplied,
+    /// `ukf`: unscented Kalman filter on the original nonlinear model ([`Ukf`]).
+    Ukf,
 }
 
 impl EstimatorKind {
-    /// Both estimators, in report order.
-    pub const ALL: [EstimatorKind; 2] = [EstimatorKind::Ekf, EstimatorKind::FlatEkf];
+    /// Every estimator, in report order.
+    pub const ALL: [EstimatorKind; 5] = [
+        EstimatorKind::Ekf,
+        EstimatorKind::FlatEkf,
+        EstimatorKind::FlatEkfLinearized,
+        EstimatorKind::FlatEkfApplied,
+        EstimatorKind::Ukf,
+    ];
+
+    /// The estimators an experiment runs unless told otherwise: the letter's two.
+    pub const DEFAULT: [EstimatorKind; 2] = [EstimatorKind::Ekf, EstimatorKind::FlatEkf];
 
     /// The estimator's name in scenarios, on the command line and in JSON.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             EstimatorKind::Ekf => "ekf",
             EstimatorKind::FlatEkf => "flat_ekf",
+            EstimatorKind::FlatEkfLinearized => "flat_ekf_linearized",
+            EstimatorKind::FlatEkfApplied => "flat_ekf_applied",
+            EstimatorKind::Ukf => "ukf",
+        }
+    }
+
+    /// The names of [`Self::ALL`].
+    pub const NAMES: [&'static str; 5] =
+        [Self::ALL[0].name(), Self::ALL[1].name(), Self::ALL[2].name(), Self::ALL[3].name(), Self::ALL[4].name()];
+
+    /// How a flat filter predicts; `None` for the filters on `q`.
+    pub fn flat_propagation(self) -> Option<FlatPropagation> {
+        match self {
+            EstimatorKind::Ekf | EstimatorKind::Ukf => None,
+            EstimatorKind::FlatEkf => Some(FlatPropagation::Planned),
+            EstimatorKind::FlatEkfLinearized => Some(FlatPropagation::Linearized),
+            EstimatorKind::FlatEkfApplied => Some(FlatPropagation::Applied),
         }
     }
 }
@@ -56,7 +96,7 @@ impl fmt::Display for EstimatorKind {
 
 /// An unknown estimator name.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("unknown estimator `{0}` (expected ekf or flat_ekf)")]
+#[error("unknown estimator `{0}` (expected one of ekf, flat_ekf, flat_ekf_linearized, flat_ekf_applied, ukf)")]
 pub struct UnknownEstimator(pub String);
 
 impl FromStr for EstimatorKind {
@@ -96,9 +136,11 @@ pub enum EstimateError {
         /// predictions done
         step: usize,
     },
-    /// The flat EKF's estimate reached the flatness singularity, where `E(q_e)` is singular.
-    #[error("flat_ekf: the decoupling matrix E is singular at step {step} (singularity margin {margin:.3e})")]
+    /// A flat filter's estimate reached the flatness singularity, where `E(q_e)` is singular.
+    #[error("{filter}: the decoupling matrix E is singular at step {step} (singularity margin {margin:.3e})")]
     SingularDecoupling {
+        /// the estimator
+        filter: EstimatorKind,
         /// predictions done
         step: usize,
         /// the model's singularity margin at the estimate
@@ -140,6 +182,9 @@ pub trait Estimator<const N: usize> {
         let name = match self.kind() {
             EstimatorKind::Ekf => "the ekf covariance",
             EstimatorKind::FlatEkf => "the flat_ekf covariance of q (letter eq. 11)",
+            EstimatorKind::FlatEkfLinearized => "the flat_ekf_linearized covariance of q (letter eq. 11)",
+            EstimatorKind::FlatEkfApplied => "the flat_ekf_applied covariance of q (letter eq. 11)",
+            EstimatorKind::Ukf => "the ukf covariance",
         };
         spd_inverse(&self.covariance()).ok_or(EstimateError::NotPositiveDefinite { name, step: self.step() })
     }

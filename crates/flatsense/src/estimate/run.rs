@@ -1,11 +1,12 @@
 //! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
 //! at `q0` and receives the planned physical inputs open-loop (no process noise), the sensor
-//! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (`ekf` or `flat_ekf`) runs over
+//! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (the `ekf` or a flat filter) runs over
 //! them from `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator
 //! ([`crate::model::rk4_step`]).
 
 use super::ekf::Ekf;
-use super::flat_ekf::FlatEkf;
+use super::flat_ekf::{FlatEkf, FlatPropagation, FlatStep};
+use super::ukf::Ukf;
 use super::{EstimateError, Estimator, EstimatorKind, state_error};
 use crate::linalg::spd_inverse;
 use crate::model::{FlatSystem, rk4_step};
@@ -190,11 +191,36 @@ where
     Ok(ekf)
 }
 
-/// Runs the `flat_ekf` over `t_1 .. t_N` from `q_hat0`, completed by the planned extended states
-/// at `t0` (`traj.extended_state[0][N..]`), with covariance `setup.extended_covariance`: predict
-/// with the planned extended inputs, update with `measurements[i]` at `t_{i+1}`.
+/// Runs the `ukf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
+/// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
+pub fn run_ukf<M, S, const N: usize, const K: usize, const NE: usize>(
+    setup: &FilterSetup<'_, M, N, NE, S>,
+    traj: &Trajectory<f64, N, K, NE>,
+    measurements: &[DVector<f64>],
+    q_hat0: &SVector<f64, N>,
+) -> Result<Ukf<N>, EstimateError>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+{
+    check_inputs(setup.sensor, traj, measurements)?;
+    let mut ukf = Ukf::new(*q_hat0, setup.covariance);
+    let dt = traj.horizon.step;
+    for (i, z) in measurements.iter().enumerate() {
+        let u = &traj.input;
+        ukf.predict(setup.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
+        ukf.update(setup.model, setup.sensor, z)?;
+    }
+    Ok(ukf)
+}
+
+/// Runs a flat filter predicting by `propagation` over `t_1 .. t_N` from `q_hat0`, completed by
+/// the planned extended states at `t0` (`traj.extended_state[0][N..]`), with covariance
+/// `setup.extended_covariance`: predict with the planned Brunovsky states and the planned
+/// (applied) extended inputs, update with `measurements[i]` at `t_{i+1}`.
 pub fn run_flat_ekf<M, S, const N: usize, const K: usize, const NE: usize>(
     setup: &FilterSetup<'_, M, N, NE, S>,
+    propagation: FlatPropagation,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
@@ -206,11 +232,16 @@ where
     check_inputs(setup.sensor, traj, measurements)?;
     let mut qe0 = traj.extended_state[0];
     qe0.fixed_rows_mut::<N>(0).copy_from(q_hat0);
-    let mut filter = FlatEkf::new(setup.model, &qe0, &setup.extended_covariance)?;
+    let mut filter = FlatEkf::new(setup.model, propagation, &qe0, &setup.extended_covariance)?;
     let dt = traj.horizon.step;
     for (i, z) in measurements.iter().enumerate() {
         let ue = &traj.extended_input;
-        filter.predict(setup.model, &ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2), dt)?;
+        let step = FlatStep {
+            extended_inputs: [&ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2)],
+            planned_eta: [traj.eta(2 * i), traj.eta(2 * i + 2)],
+            dt,
+        };
+        filter.predict(setup.model, &step)?;
         filter.update(setup.model, setup.sensor, z)?;
     }
     Ok(filter)
@@ -235,10 +266,12 @@ where
     let Some(truth_final) = truth.get(steps).filter(|_| truth.len() == steps + 1) else {
         return Err(EstimateError::Dimension { what: "true states", expected: steps + 1, found: truth.len() });
     };
+    if let Some(propagation) = kind.flat_propagation() {
+        let filter = run_flat_ekf(setup, propagation, traj, measurements, q_hat0)?;
+        return final_metrics(setup.model, truth_final, &filter);
+    }
     match kind {
-        EstimatorKind::Ekf => final_metrics(setup.model, truth_final, &run_ekf(setup, traj, measurements, q_hat0)?),
-        EstimatorKind::FlatEkf => {
-            final_metrics(setup.model, truth_final, &run_flat_ekf(setup, traj, measurements, q_hat0)?)
-        }
+        EstimatorKind::Ukf => final_metrics(setup.model, truth_final, &run_ukf(setup, traj, measurements, q_hat0)?),
+        _ => final_metrics(setup.model, truth_final, &run_ekf(setup, traj, measurements, q_hat0)?),
     }
 }

@@ -2,13 +2,13 @@
 //!
 //! For each path index `i`: a random feasible path (the `random` baseline and the initial guess),
 //! then one plan per requested method from that guess; every path is executed open-loop on the
-//! true system from `q0` and estimated `runs` times by both filters, with common random numbers
+//! true system from `q0` and estimated `runs` times by each requested filter, with common random numbers
 //! across methods (the same initial-estimate and measurement-noise draws for every method of path
 //! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
 //! do not depend on the number of threads.
 
 use crate::estimate::{EstimatorKind, FilterSetup, execute, measurements, run_estimator};
-use crate::experiment::stats::median;
+use crate::experiment::stats::{chi_square_quantile, median};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
@@ -83,6 +83,8 @@ pub struct ExperimentSettings {
     pub seed: u64,
     /// methods (the random baseline is always computed: it is the initial guess)
     pub methods: Vec<PathMethod>,
+    /// estimators run over every path ([`EstimatorKind::DEFAULT`]: the letter's two)
+    pub estimators: Vec<EstimatorKind>,
 }
 
 /// Metrics of one estimator on one path.
@@ -96,6 +98,11 @@ pub struct EstimatorMetrics {
     pub rms_position_final: f64,
     /// `lambda_min(P^-1(t_f))` of the first run
     pub lambda_min_info: f64,
+    /// mean over the runs of the NEES at `t_f`, `e_f^T P^-1(t_f) e_f` (`n` for a consistent
+    /// filter)
+    pub nees_final: f64,
+    /// fraction of the runs whose NEES at `t_f` exceeds the 95 % quantile of `chi^2_n`
+    pub nees_above_95: f64,
     /// runs whose filter failed (left out of the medians)
     pub failed_runs: usize,
 }
@@ -240,7 +247,7 @@ where
                 }
             }
             let truth = execute(&problem.model, &traj);
-            for kind in EstimatorKind::ALL {
+            for &kind in &settings.estimators {
                 let m = estimate_runs(problem, settings, index, kind, &traj, &truth, &mut message);
                 estimators.insert(kind, m);
             }
@@ -283,6 +290,7 @@ where
         }
     };
     let mut rms = Vec::with_capacity(settings.runs);
+    let mut nees = Vec::with_capacity(settings.runs);
     let mut first = None;
     let mut failed = 0;
     for run in 0..settings.runs {
@@ -294,6 +302,7 @@ where
         match outcome {
             Ok(r) if r.rms_final.is_finite() => {
                 rms.push(r.rms_final);
+                nees.push(r.nees_final);
                 first.get_or_insert(r);
             }
             Ok(_) => failed += 1,
@@ -304,11 +313,14 @@ where
         }
     }
     let first = first?;
+    let quantile = chi_square_quantile(N as f64, 0.95);
     Some(EstimatorMetrics {
         rms_final: first.rms_final,
         rms_final_median: median(&rms)?,
         rms_position_final: first.rms_position_final,
         lambda_min_info: first.lambda_min_info,
+        nees_final: nees.iter().sum::<f64>() / nees.len() as f64,
+        nees_above_95: nees.iter().filter(|&&v| v > quantile).count() as f64 / nees.len() as f64,
         failed_runs: failed,
     })
 }

@@ -9,6 +9,7 @@
 pub use super::rank_sum::rank_sum_p_value;
 
 use serde::{Deserialize, Serialize};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// Mean and sample standard deviation of a set of values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -20,6 +21,22 @@ pub struct MeanStd {
     pub std: f64,
     /// Number of values.
     pub count: usize,
+}
+
+/// The `p` quantile of the chi-square distribution with `dof` degrees of freedom (NaN unless
+/// `dof > 0` and `0 < p < 1`).
+pub fn chi_square_quantile(dof: f64, p: f64) -> f64 {
+    match ChiSquared::new(dof) {
+        Ok(chi) if p > 0.0 && p < 1.0 => chi.inverse_cdf(p),
+        _ => f64::NAN,
+    }
+}
+
+/// The two-sided 95 % band of the mean of `count` independent NEES values of a consistent
+/// filter of dimension `n`: `chi^2_{n count}` quantiles 0.025 and 0.975 over `count`.
+pub fn nees_band(n: usize, count: usize) -> (f64, f64) {
+    let (dof, m) = ((n * count) as f64, count as f64);
+    (chi_square_quantile(dof, 0.025) / m, chi_square_quantile(dof, 0.975) / m)
 }
 
 /// Mean and sample standard deviation (`n - 1` denominator) of `values`.
@@ -161,5 +178,18 @@ mod tests {
         assert_eq!(display_p_value(0.460_606), "0.4606");
         assert_eq!(display_p_value(1.0), "1.000");
         assert_eq!(display_p_value(f64::NAN), "n/a");
+    }
+
+    #[test]
+    fn chi_square_quantiles_and_the_nees_band() {
+        // tables: chi^2_3 0.95 quantile 7.8147, chi^2_1 0.975 quantile 5.0239 (= 2.2414^2)
+        assert!((chi_square_quantile(3.0, 0.95) - 7.814_727_903).abs() < 1e-6);
+        assert!((chi_square_quantile(1.0, 0.975) - 5.023_886_187).abs() < 1e-6);
+        assert!(chi_square_quantile(0.0, 0.5).is_nan() && chi_square_quantile(3.0, 1.0).is_nan());
+        // one run of n = 3: the band is the chi^2_3 quantiles; many runs narrow it around n
+        let (lo, hi) = nees_band(3, 1);
+        assert!((lo - 0.215_795_3).abs() < 1e-6 && (hi - 9.348_403_6).abs() < 1e-6, "{lo} {hi}");
+        let (lo, hi) = nees_band(3, 2000);
+        assert!(lo < 3.0 && hi > 3.0 && hi - lo < 0.25, "{lo} {hi}");
     }
 }

@@ -40,6 +40,11 @@ pub enum Metric {
     RmsPositionFinal,
     /// `lambda_min(P^-1(t_f))` of the estimator
     LambdaMinInfo,
+    /// mean NEES at `t_f` over the runs (consistency: `n` expected)
+    NeesFinal,
+    /// fraction of runs whose NEES at `t_f` exceeds the 95 % quantile of `chi^2_n` (0.05
+    /// expected)
+    NeesAbove95,
     /// `lambda_min` of the exact Gramian of the path
     LambdaMinGramian,
     /// optimisation wall time, s
@@ -51,11 +56,13 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in report order.
-    pub const ALL: [Metric; 7] = [
+    pub const ALL: [Metric; 9] = [
         Metric::RmsFinal,
         Metric::RmsFinalMedian,
         Metric::RmsPositionFinal,
         Metric::LambdaMinInfo,
+        Metric::NeesFinal,
+        Metric::NeesAbove95,
         Metric::LambdaMinGramian,
         Metric::SolveSeconds,
         Metric::Evaluations,
@@ -68,6 +75,8 @@ impl Metric {
             Metric::RmsFinalMedian => "rms_final_median",
             Metric::RmsPositionFinal => "rms_position_final",
             Metric::LambdaMinInfo => "lambda_min_info",
+            Metric::NeesFinal => "nees_final",
+            Metric::NeesAbove95 => "nees_above_95",
             Metric::LambdaMinGramian => "lambda_min_gramian",
             Metric::SolveSeconds => "solve_seconds",
             Metric::Evaluations => "iterations",
@@ -81,7 +90,13 @@ impl Metric {
 
     /// Whether the metric is read from an estimator.
     pub fn needs_estimator(self) -> bool {
-        matches!(self, Metric::RmsFinal | Metric::RmsFinalMedian | Metric::RmsPositionFinal | Metric::LambdaMinInfo)
+        !matches!(self, Metric::LambdaMinGramian | Metric::SolveSeconds | Metric::Evaluations)
+    }
+
+    /// Whether methods are compared on it (improvement and p-value): not on the consistency
+    /// metrics, where neither higher nor lower is better.
+    pub fn compared(self) -> bool {
+        !matches!(self, Metric::NeesFinal | Metric::NeesAbove95)
     }
 
     /// The metric's value for one method on one path (`None` when missing or not finite).
@@ -96,6 +111,8 @@ impl Metric {
             Metric::RmsFinalMedian => e()?.rms_final_median,
             Metric::RmsPositionFinal => e()?.rms_position_final,
             Metric::LambdaMinInfo => e()?.lambda_min_info,
+            Metric::NeesFinal => e()?.nees_final,
+            Metric::NeesAbove95 => e()?.nees_above_95,
             Metric::LambdaMinGramian => r.lambda_min_gramian,
             Metric::SolveSeconds => r.solve_seconds,
             Metric::Evaluations => r.evaluations as f64,
@@ -136,18 +153,20 @@ pub struct Summary {
 }
 
 /// The key of a metric in [`Summary::methods`]: `rms_final` (read with `ekf`, or a path metric),
-/// `flat_ekf.rms_final`, `letter.rms_final`.
+/// `flat_ekf.rms_final`, `letter.rms_final`; the consistency metrics always name their estimator
+/// (`ekf.nees_final`).
 pub fn summary_key(metric: Metric, reading: Reading) -> String {
     match reading {
-        Reading::With(EstimatorKind::Ekf) | Reading::Path => metric.name().to_string(),
+        Reading::With(EstimatorKind::Ekf) | Reading::Path if metric.compared() => metric.name().to_string(),
         r => format!("{}.{}", r.name(), metric.name()),
     }
 }
 
-/// The readings of a metric.
-pub fn readings(metric: Metric) -> Vec<Reading> {
+/// The readings of a metric in an experiment that ran `estimators`: each of them, and the
+/// letter's pairing.
+pub fn readings(metric: Metric, estimators: &[EstimatorKind]) -> Vec<Reading> {
     if metric.needs_estimator() {
-        vec![Reading::With(EstimatorKind::Ekf), Reading::With(EstimatorKind::FlatEkf), Reading::Letter]
+        estimators.iter().map(|&k| Reading::With(k)).chain([Reading::Letter]).collect()
     } else {
         vec![Reading::Path]
     }
@@ -178,8 +197,8 @@ pub fn values(results: &[PathResult], method: PathMethod, metric: Metric, readin
     results.iter().filter_map(|p| p.methods.get(&method)).filter_map(|r| metric.value(method, r, reading)).collect()
 }
 
-/// Computes the summary of an experiment's paths.
-pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
+/// Computes the summary of an experiment's paths, which ran `estimators`.
+pub fn summarize(results: &[PathResult], methods: &[PathMethod], estimators: &[EstimatorKind]) -> Summary {
     let mut summary = Summary {
         failed_paths: results.iter().filter(|p| p.error.is_some()).map(|p| p.index).collect(),
         ..Default::default()
@@ -187,7 +206,7 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
     for &m in methods {
         let mut table = BTreeMap::new();
         for metric in Metric::ALL {
-            for reading in readings(metric) {
+            for reading in readings(metric, estimators) {
                 if let Some(ms) = mean_std(&values(results, m, metric, reading)) {
                     table.insert(summary_key(metric, reading), ms);
                 }
@@ -200,10 +219,10 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod]) -> Summary {
     for (a, b) in pairs(methods) {
         for metric in Metric::ALL {
             let timing = matches!(metric, Metric::SolveSeconds | Metric::Evaluations);
-            if timing && b == PathMethod::Random {
+            if timing && b == PathMethod::Random || !metric.compared() {
                 continue;
             }
-            for reading in readings(metric) {
+            for reading in readings(metric, estimators) {
                 let va = values(results, a, metric, reading);
                 let vb = values(results, b, metric, reading);
                 let (ma, mb) = (mean_std(&va), mean_std(&vb));

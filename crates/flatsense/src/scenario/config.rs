@@ -1,6 +1,7 @@
 //! The scenario schema: one serde struct per TOML table, with the defaults of the optional tables.
 
 use super::RobotConfig;
+use crate::estimate::EstimatorKind;
 use crate::sensor::NoiseCovariance;
 use std::collections::BTreeMap;
 
@@ -14,6 +15,9 @@ use serde::{Deserialize, Serialize};
 /// AS (the letter's reference \[11\]), AS-FL (letter eq. 21) and its two variants
 /// (DESIGN.md sec. 5).
 pub const METHOD_NAMES: [&str; 5] = PathMethod::NAMES;
+
+/// The estimators `experiment.estimators` and `--estimators` take.
+pub const ESTIMATOR_NAMES: [&str; 5] = EstimatorKind::NAMES;
 
 /// Prior variance of each extended state absent from `q` when the scenario gives none
 /// (DESIGN.md sec. 5 decision).
@@ -212,11 +216,17 @@ pub struct ExperimentConfig {
     pub seed: u64,
     /// Methods compared, from `METHOD_NAMES`, default `["random", "as", "as-fl"]`.
     pub methods: Vec<String>,
+    /// Estimators run over every path, from `ESTIMATOR_NAMES`; `None` means the letter's two,
+    /// `["ekf", "flat_ekf"]` (not written into the resolved scenario, so that the identity of a
+    /// scenario that does not set it stays as it was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimators: Option<Vec<String>>,
 }
 
 impl Default for ExperimentConfig {
     fn default() -> Self {
-        Self { paths: None, runs: 20, seed: 1, methods: ["random", "as", "as-fl"].map(String::from).to_vec() }
+        let methods = ["random", "as", "as-fl"].map(String::from).to_vec();
+        Self { paths: None, runs: 20, seed: 1, methods, estimators: None }
     }
 }
 

@@ -4,7 +4,7 @@
 use super::checks::{
     Check, at_least_one, check_covariance, distance, finite, finite_all, finite_covariance, invalid, point, positive,
 };
-use super::{MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
+use super::{ESTIMATOR_NAMES, MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
 use crate::timing::TimingLaw;
 use std::f64::consts::FRAC_PI_2;
 
@@ -165,22 +165,35 @@ impl Scenario {
             at_least_one("experiment.paths", paths)?;
         }
         super::check_experiment_size(self.paths(), experiment.runs, "experiment.paths", "experiment.runs")?;
-        let methods = &experiment.methods;
-        let valid = METHOD_NAMES.join(", ");
-        if methods.is_empty() {
-            return Err(invalid("experiment.methods", format!("is empty (valid: {valid})")));
+        check_names("experiment.methods", &experiment.methods, &METHOD_NAMES, "method")?;
+        match &experiment.estimators {
+            Some(estimators) => check_names("experiment.estimators", estimators, &ESTIMATOR_NAMES, "estimator"),
+            None => Ok(()),
         }
-        for (j, method) in methods.iter().enumerate() {
-            let field = format!("experiment.methods[{j}]");
-            if !METHOD_NAMES.contains(&method.as_str()) {
-                let message = format!("= \"{method}\" is not a method (valid: {valid})");
-                return Err(invalid(field, message));
-            }
-            if let Some(i) = methods.iter().take(j).position(|earlier| earlier == method) {
-                let message = format!("= \"{method}\" repeats experiment.methods[{i}]");
-                return Err(invalid(field, message));
-            }
-        }
-        Ok(())
     }
+}
+
+/// `names` is not empty, each is one of `known`, and none repeats; `what` is what a name names.
+fn check_names(field: &str, names: &[String], known: &[&str], what: &str) -> Check {
+    let valid = known.join(", ");
+    if names.is_empty() {
+        return Err(invalid(field, format!("is empty (valid: {valid})")));
+    }
+    for (j, name) in names.iter().enumerate() {
+        let entry = format!("{field}[{j}]");
+        if !known.contains(&name.as_str()) {
+            let message = format!("= \"{name}\" is not {} {what} (valid: {valid})", article(what));
+            return Err(invalid(entry, message));
+        }
+        if let Some(i) = names.iter().take(j).position(|earlier| earlier == name) {
+            let message = format!("= \"{name}\" repeats {field}[{i}]");
+            return Err(invalid(entry, message));
+        }
+    }
+    Ok(())
+}
+
+/// `a` or `an` before `word`.
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
 }

@@ -3,26 +3,36 @@
 //!
 //! Consistency is measured by the average normalised estimation error squared at `t_f`,
 //! `NEES = e^T P^-1 e` with `e` the (angle-wrapped) error of `q`, over `M = 200` seeded Monte Carlo
-//! runs (`q_hat0 ~ N(q0, P0)`, fresh range noise, common random numbers for both filters). For a
+//! runs (`q_hat0 ~ N(q0, P0)`, fresh range noise, common random numbers for every filter). For a
 //! consistent filter `M * NEES ~ chi^2(n M)`; the test asserts the two-sided 99% interval (statrs'
 //! chi-square quantiles) where a filter must be consistent, and documented looser bounds where it
 //! is not, for a reason measured here:
 //!
-//! | average NEES at t_f, M = 200     | unicycle (n = 3) | quadrotor (n = 6) |
-//! |----------------------------------|------------------|-------------------|
-//! | 99% interval                     | [2.57, 3.46]     | [5.39, 6.65]      |
-//! | ekf, scenario P0 and R           | 3.64             | 6.87              |
-//! | ekf, P0 and R x 0.01             | 2.92             | 5.96              |
-//! | flat_ekf, scenario P0 and R      | 4.18             | 20.35             |
-//! | flat_ekf, P0 and R x 0.01        | 4.14             | 10.34             |
+//! | average NEES at t_f, M = 200       | unicycle (n = 3) | quadrotor (n = 6) |
+//! |------------------------------------|------------------|-------------------|
+//! | 99% interval                       | [2.57, 3.46]     | [5.39, 6.65]      |
+//! | ekf, scenario P0 and R             | 3.64             | 6.87              |
+//! | ekf, P0 and R x 0.01               | 2.92             | 5.96              |
+//! | flat_ekf, scenario P0 and R        | 3.01             | 5.90              |
+//! | flat_ekf, P0 and R x 0.01          | 3.07             | 5.66              |
+//! | flat_ekf_linearized, scenario      | 2.94             | 8.42              |
+//! | flat_ekf_linearized, x 0.01        | 2.93             | 5.63              |
+//! | flat_ekf_applied, scenario         | 4.18             | 19.97             |
+//! | flat_ekf_applied, x 0.01           | 4.14             | 10.05             |
+//! | ukf, scenario P0 and R             | 3.32             | 6.16              |
+//! | ukf, P0 and R x 0.01               | 2.92             | 5.96              |
 //!
 //! - The `ekf` is consistent where its linearisation holds (small `P0` and `R`); at the scenarios'
-//!   noise levels the nonlinearity of the dynamics and ranges makes it mildly overconfident.
-//! - The `flat_ekf` stays overconfident in the linear regime: its covariance is propagated by
-//!   `exp(A_b dT)`, as if the flat input `v` were exogenous, while `v_hat = E(q_e) u_e + Gamma(q_e)`
-//!   depends on `eta` at fixed `u_e`. Replacing `exp(A_b dT)` by the exact Jacobian of its own RK4
-//!   step (a diagnostic, not shipped) gave 3.08 / 6.09 (small noise) and 3.09 / 8.06 (scenario
-//!   noise): the inconsistency comes from the prediction of DESIGN.md section 7, not from the
+//!   noise levels the nonlinearity of the dynamics and ranges makes it mildly overconfident. The
+//!   `ukf`, which carries the second-order terms, stays inside the interval at the scenarios' noise.
+//! - On these paths the truth follows the plan, which the letter's `flat_ekf` relies on: its error
+//!   dynamics is then exactly `exp(A_b dT)`, and it is consistent at both noise levels.
+//! - `flat_ekf_linearized` propagates the covariance by the Jacobian of its own RK4 step at the
+//!   applied input: consistent where the linearisation holds; on the quadrotor at the scenario's
+//!   noise the flatness map's nonlinearity makes it overconfident.
+//! - `flat_ekf_applied` stays overconfident in the linear regime: its covariance is propagated by
+//!   `exp(A_b dT)`, as if the flat input were exogenous, while `v_hat = E(q_e) u_e + Gamma(q_e)`
+//!   depends on `eta` at fixed `u_e`: the inconsistency comes from the prediction, not from the
 //!   mapping back to `q` by letter eq. (11).
 
 use crate::common::{QUADROTOR_GENTLE_PATH, UNICYCLE_PATH};
@@ -109,16 +119,17 @@ fn execution_error<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, cons
     truth.iter().enumerate().map(|(i, q)| (q - traj.state[2 * i]).amax()).fold(0.0, f64::max)
 }
 
-/// Average NEES at `t_f` of `[ekf, flat_ekf]` over [`RUNS`] seeded runs.
+/// Average NEES at `t_f` of every estimator (in [`EstimatorKind::ALL`] order) over [`RUNS`]
+/// seeded runs.
 fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE>,
     traj: &Trajectory<f64, N, K, NE>,
-) -> [f64; 2] {
+) -> [f64; 5] {
     let truth = execute(&problem.model, traj);
     let setup = crate::common::filter_setup(problem);
     let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
     let l0 = p0.cholesky().expect("P0 is SPD").l();
-    let mut sums = [0.0; 2];
+    let mut sums = [0.0; 5];
     for run in 0..RUNS {
         let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
         let q_hat0 = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
@@ -139,44 +150,58 @@ fn chi_square_interval(n: usize) -> (f64, f64) {
     (chi.inverse_cdf(0.005) / RUNS as f64, chi.inverse_cdf(0.995) / RUNS as f64)
 }
 
-/// Asserts the NEES table of the module doc for one robot: `ekf_bound` and `flat_bound` are the
-/// documented upper bounds (in units of `n`) at the scenario's noise.
+/// Upper bounds (in units of `n`) on the average NEES of each estimator at the scenario's noise,
+/// as measured in the module doc.
+struct Bounds {
+    ekf: f64,
+    flat: f64,
+    linearized: f64,
+    applied: f64,
+    ukf: f64,
+}
+
+/// Asserts the NEES table of the module doc for one robot.
 fn check_consistency<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     mut problem: Problem<M, N, K, NE>,
     traj: &Trajectory<f64, N, K, NE>,
-    ekf_bound: f64,
-    flat_bound: f64,
+    bounds: Bounds,
 ) {
     let (lo, hi) = chi_square_interval(N);
     let n = N as f64;
-    let [ekf, flat] = average_nees(&problem, traj);
-    println!(
-        "{}: scenario noise: NEES ekf {ekf:.3}, flat_ekf {flat:.3}; 99% interval [{lo:.3}, {hi:.3}]",
-        problem.model.name()
-    );
-    assert!(ekf > lo && ekf < ekf_bound * n, "ekf NEES {ekf} outside ({lo}, {ekf_bound} n)");
-    assert!(flat > lo && flat < flat_bound * n, "flat_ekf NEES {flat} outside ({lo}, {flat_bound} n)");
+    let name = problem.model.name();
+    let nees = average_nees(&problem, traj);
+    let kinds = EstimatorKind::NAMES;
+    println!("{name}: scenario noise: NEES {nees:.3?} ({kinds:?}); 99% interval [{lo:.3}, {hi:.3}]");
+    let limits = [bounds.ekf, bounds.flat, bounds.linearized, bounds.applied, bounds.ukf];
+    for ((kind, value), bound) in EstimatorKind::ALL.iter().zip(nees).zip(limits) {
+        assert!(value > lo && value < bound * n, "{name} {kind} NEES {value} outside ({lo}, {bound} n)");
+    }
     scale_noise(&mut problem, LINEAR_REGIME);
-    let [ekf, flat] = average_nees(&problem, traj);
-    println!("{}: P0, R x {LINEAR_REGIME}: NEES ekf {ekf:.3}, flat_ekf {flat:.3}", problem.model.name());
-    assert!(ekf > lo && ekf < hi, "ekf NEES {ekf} outside the 99% interval [{lo}, {hi}] where it must be consistent");
+    let nees = average_nees(&problem, traj);
+    println!("{name}: P0, R x {LINEAR_REGIME}: NEES {nees:.3?}");
+    // where the linearisations hold, every filter but the applied one is consistent
+    for (kind, value) in EstimatorKind::ALL.iter().zip(nees).filter(|(k, _)| **k != EstimatorKind::FlatEkfApplied) {
+        assert!(value > lo && value < hi, "{name} {kind} NEES {value} outside the 99% interval [{lo}, {hi}]");
+    }
+    let applied = nees[3];
     assert!(
-        flat > hi && flat < flat_bound * n,
-        "flat_ekf NEES {flat} no longer overconfident in the linear regime (or beyond {flat_bound} n): \
-         if it became consistent, tighten this test to [{lo}, {hi}] and update the module doc"
+        applied > hi && applied < bounds.applied * n,
+        "{name} flat_ekf_applied NEES {applied} no longer overconfident in the linear regime (or beyond \
+         {} n): if it became consistent, tighten this test to [{lo}, {hi}] and update the module doc",
+        bounds.applied
     );
 }
 
 #[test]
 fn unicycle_estimators_consistency() {
     let (problem, traj) = unicycle();
-    check_consistency(problem, &traj, 1.3, 2.0);
+    check_consistency(problem, &traj, Bounds { ekf: 1.3, flat: 1.2, linearized: 1.2, applied: 1.6, ukf: 1.2 });
 }
 
 #[test]
 fn quadrotor_estimators_consistency() {
     let (problem, traj) = quadrotor();
-    check_consistency(problem, &traj, 1.3, 5.0);
+    check_consistency(problem, &traj, Bounds { ekf: 1.3, flat: 1.2, linearized: 1.5, applied: 3.6, ukf: 1.2 });
 }
 
 #[test]
@@ -251,5 +276,23 @@ fn broken_run_inputs_are_errors_not_nans() {
     for kind in EstimatorKind::ALL {
         let error = run_estimator(kind, &setup, &traj, &truth, &z, &q0).expect_err("a NaN range must fail");
         assert!(matches!(error, EstimateError::NonFinite { step: 41, .. }), "{kind}: {error}");
+    }
+}
+
+#[test]
+fn started_on_the_truth_without_noise_every_filter_stays_on_it() {
+    // the truth follows the plan, the measurements are exact: each filter's estimate stays within
+    // the execution's integration error of the truth (mm at the unicycle's knots), the ukf's
+    // within the second-order bias of its sigma points spread by P0 (1.6 cm measured)
+    let (problem, traj) = unicycle();
+    let setup = crate::common::filter_setup(&problem);
+    let truth = execute(&problem.model, &traj);
+    let z: Vec<DVector<f64>> =
+        truth.iter().skip(1).map(|q| problem.info.sensor.measure(&problem.model.pose_of_state(q))).collect();
+    for kind in EstimatorKind::ALL {
+        let run = run_estimator(kind, &setup, &traj, &truth, &z, &problem.initial_state).expect("a run");
+        println!("{kind}: final error {:?}", run.final_error);
+        let tolerance = if kind == EstimatorKind::Ukf { 5e-2 } else { 1e-2 };
+        assert!(run.final_error.amax() < tolerance, "{kind}: final error {:?}", run.final_error);
     }
 }

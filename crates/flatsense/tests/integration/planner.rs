@@ -263,6 +263,7 @@ fn unicycle_forced_to_turn_has_no_random_path_and_plans_infeasible() {
         runs: 1,
         seed: 1,
         methods: vec![flatsense::experiment::PathMethod::Random],
+        estimators: flatsense::estimate::EstimatorKind::DEFAULT.to_vec(),
     };
     let r = run_path(p, &settings, 0);
     assert!(r.methods.is_empty());

@@ -15,12 +15,15 @@ use flatsense::plan::Status;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
+/// The letter's estimators.
+const LETTER: [EstimatorKind; 2] = EstimatorKind::DEFAULT;
+
 const RANDOM: PathMethod = PathMethod::Random;
 const AS: PathMethod = PathMethod::Plan(Method::As);
 const AS_FL: PathMethod = PathMethod::Plan(Method::AsFl);
 
 fn settings(seed: u64) -> ExperimentSettings {
-    ExperimentSettings { paths: 3, runs: 3, seed, methods: vec![RANDOM, AS, AS_FL] }
+    ExperimentSettings { paths: 3, runs: 3, seed, methods: vec![RANDOM, AS, AS_FL], estimators: LETTER.to_vec() }
 }
 
 /// The results with every timing field zeroed, written out in full (`Debug` prints every float
@@ -73,7 +76,8 @@ fn the_same_seed_gives_the_same_results_whatever_the_threads() {
 #[test]
 fn another_seed_changes_the_random_paths() {
     let problem = unicycle_problem();
-    let random_only = |seed| ExperimentSettings { paths: 3, runs: 1, seed, methods: vec![RANDOM] };
+    let random_only =
+        |seed| ExperimentSettings { paths: 3, runs: 1, seed, methods: vec![RANDOM], estimators: LETTER.to_vec() };
     let path = |seed, i| run_path(&problem, &random_only(seed), i).methods[&RANDOM].control_points.clone();
     for i in 0..3 {
         let (a, b) = (path(5, i), path(6, i));
@@ -92,6 +96,8 @@ fn metrics(rms: f64, lambda_min_info: f64) -> Option<EstimatorMetrics> {
         rms_final_median: rms,
         rms_position_final: rms,
         lambda_min_info,
+        nees_final: 3.0,
+        nees_above_95: 0.05,
         failed_runs: 0,
     })
 }
@@ -166,7 +172,7 @@ fn assert_close(found: (f64, f64, usize), expected: (f64, f64, usize), what: &st
 #[test]
 fn summary_statistics_of_a_hand_computed_case() {
     let results = hand_made();
-    let summary = summarize(&results, &[RANDOM, AS, AS_FL]);
+    let summary = summarize(&results, &[RANDOM, AS, AS_FL], &LETTER);
     assert!(summary.failed_paths.is_empty());
 
     // mean and sample standard deviation (n - 1)
@@ -216,13 +222,13 @@ fn summary_statistics_of_a_hand_computed_case() {
 fn a_path_without_a_random_start_is_counted_and_left_out() {
     let mut results = hand_made();
     results.push(PathResult { index: 3, methods: BTreeMap::new(), error: Some("random.max_attempts".into()) });
-    let summary = summarize(&results, &[RANDOM, AS, AS_FL]);
+    let summary = summarize(&results, &[RANDOM, AS, AS_FL], &LETTER);
     assert_eq!(summary.failed_paths, [3]);
     assert_eq!(summary.excluded[&RANDOM], 1);
     assert_eq!(summary.excluded[&AS], 1);
     assert_eq!(summary.excluded[&AS_FL], 2);
     // the statistics are those of the three complete paths
-    let complete = summarize(&hand_made(), &[RANDOM, AS, AS_FL]);
+    let complete = summarize(&hand_made(), &[RANDOM, AS, AS_FL], &LETTER);
     assert_eq!(summary.methods, complete.methods);
     assert_eq!(summary.comparisons, complete.comparisons);
 }

@@ -341,6 +341,17 @@ fn every_other_invalid_value_names_its_field_and_value() {
             vec!["as", "random", "as"],
             "experiment.methods[2] = \"as\" repeats experiment.methods[0]",
         ),
+        on_unicycle("experiment.estimators", Value::Array(Vec::new()), "experiment.estimators is empty"),
+        on_unicycle(
+            "experiment.estimators",
+            vec!["ekf", "ukf2"],
+            "experiment.estimators[1] = \"ukf2\" is not an estimator (valid: ekf, flat_ekf",
+        ),
+        on_unicycle(
+            "experiment.estimators",
+            vec!["flat_ekf", "flat_ekf"],
+            "experiment.estimators[1] = \"flat_ekf\" repeats experiment.estimators[0]",
+        ),
         on_quadrotor(
             "estimation.initial_state",
             floats(&[10.0, 1.0]),

@@ -2,6 +2,7 @@
 //! bounded before anything is allocated.
 
 use anyhow::{Context, Result, bail};
+use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::{ExperimentSettings, PathMethod};
 use flatsense::scenario::{Scenario, check_experiment_size};
 use std::path::PathBuf;
@@ -27,6 +28,10 @@ pub struct Args {
     /// comma-separated methods among random, as, as-fl, as-fl-brunovsky, as-fl-corrected
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
+    /// comma-separated estimators among ekf, flat_ekf, flat_ekf_linearized, flat_ekf_applied, ukf
+    /// (default: the scenario's experiment.estimators, ekf and flat_ekf)
+    #[arg(long, value_delimiter = ',')]
+    pub estimators: Option<Vec<String>>,
     /// worker threads (default: all cores, at most 1024); results do not depend on it
     #[arg(long)]
     pub threads: Option<usize>,
@@ -41,19 +46,11 @@ pub struct Args {
 /// The experiment's settings: the scenario's, overridden by the flags given.
 pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let names = args.methods.clone().unwrap_or_else(|| s.experiment.methods.clone());
-    if names.is_empty() {
-        bail!("--methods is empty");
-    }
-    let mut methods = Vec::new();
-    for name in &names {
-        let m = PathMethod::parse(name.trim()).with_context(|| {
-            format!("--methods: unknown method `{name}` (expected {})", PathMethod::NAMES.join(", "))
-        })?;
-        if methods.contains(&m) {
-            bail!("--methods: `{name}` is listed twice");
-        }
-        methods.push(m);
-    }
+    let methods = parsed("--methods", "method", &names, &PathMethod::NAMES, PathMethod::parse)?;
+    let default = || EstimatorKind::DEFAULT.map(|k| k.name().to_string()).to_vec();
+    let names = args.estimators.clone().or_else(|| s.experiment.estimators.clone()).unwrap_or_else(default);
+    let parse = |name: &str| name.parse::<EstimatorKind>().ok();
+    let estimators = parsed("--estimators", "estimator", &names, &EstimatorKind::NAMES, parse)?;
     let paths = args.paths.unwrap_or_else(|| s.paths());
     let runs = args.runs.unwrap_or(s.experiment.runs);
     if paths == 0 {
@@ -66,7 +63,30 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let field_paths = if args.paths.is_some() { "--paths" } else { "experiment.paths" };
     let field_runs = if args.runs.is_some() { "--runs" } else { "experiment.runs" };
     check_experiment_size(paths, runs, field_paths, field_runs)?;
-    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods })
+    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods, estimators })
+}
+
+/// The entries of a comma-separated list `flag` of `what`s, each one of `known`, none repeated.
+fn parsed<T: PartialEq>(
+    flag: &str,
+    what: &str,
+    names: &[String],
+    known: &[&str],
+    parse: impl Fn(&str) -> Option<T>,
+) -> Result<Vec<T>> {
+    if names.is_empty() {
+        bail!("{flag} is empty");
+    }
+    let mut out = Vec::new();
+    for name in names {
+        let entry = parse(name.trim())
+            .with_context(|| format!("{flag}: unknown {what} `{name}` (expected {})", known.join(", ")))?;
+        if out.contains(&entry) {
+            bail!("{flag}: `{name}` is listed twice");
+        }
+        out.push(entry);
+    }
+    Ok(out)
 }
 
 /// The number of worker threads: `--threads`, else every core (up to [`MAX_THREADS`]).

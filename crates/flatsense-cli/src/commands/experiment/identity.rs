@@ -33,6 +33,7 @@ pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: 
         "paths": settings.paths,
         "runs": settings.runs,
         "methods": settings.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "estimators": settings.estimators.iter().map(|k| k.name()).collect::<Vec<_>>(),
     })
 }
 

@@ -38,13 +38,15 @@ fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
             "rms_final_median": m.rms_final_median,
             "rms_position_final": m.rms_position_final,
             "lambda_min_info": m.lambda_min_info,
+            "nees_final": m.nees_final,
+            "nees_above_95": m.nees_above_95,
             "failed_runs": m.failed_runs,
         }),
         None => Value::Null,
     }
 }
 
-fn method_json(r: &MethodResult) -> Value {
+fn method_json(r: &MethodResult, estimators: &[EstimatorKind]) -> Value {
     let mut v = json!({
         "control_points": r.control_points,
         "status": r.status.name(),
@@ -55,8 +57,8 @@ fn method_json(r: &MethodResult) -> Value {
         "lambda_min_gramian": r.lambda_min_gramian,
         "message": r.message,
     });
-    for kind in EstimatorKind::ALL {
-        v[kind.name()] = metrics_json(r.estimators.get(&kind).unwrap_or(&None));
+    for kind in estimators {
+        v[kind.name()] = metrics_json(r.estimators.get(kind).unwrap_or(&None));
     }
     v
 }
@@ -104,8 +106,11 @@ pub fn results_json(run: &Run<'_>) -> Value {
         .results
         .iter()
         .map(|p| {
-            let methods: serde_json::Map<String, Value> =
-                p.methods.iter().map(|(m, r)| (m.name().to_string(), method_json(r))).collect();
+            let methods: serde_json::Map<String, Value> = p
+                .methods
+                .iter()
+                .map(|(m, r)| (m.name().to_string(), method_json(r, &run.settings.estimators)))
+                .collect();
             json!({"index": p.index, "methods": methods, "error": p.error})
         })
         .collect();

@@ -6,7 +6,7 @@ use super::args::{settings, threads};
 use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
 use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
 use super::record::{Run, command_line, cores, results_json};
-use super::tables::{fig1_table, pairwise_table, panels};
+use super::tables::{Cells, consistency_table, fig1_table, pairwise_table, panels};
 use crate::commands::load;
 use crate::figures::{PathSet, fig1, paths_figure};
 use crate::output::{self, OutputFolder};
@@ -59,7 +59,7 @@ pub fn run(args: Args) -> Result<()> {
     });
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(&results, &settings.methods);
+    let summary = summarize(&results, &settings.methods, &settings.estimators);
     let run = Run {
         scenario: &s,
         problem: &problem,
@@ -89,7 +89,10 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let (s, settings, summary) = (run.scenario, run.settings, run.summary);
     let write = |name: &str, bytes: &[u8]| output::write_file("--out", &dir.join(name), bytes);
     let letter = fig1_table(summary, &settings.methods, Reading::Letter);
-    let all_ekf = fig1_table(summary, &settings.methods, Reading::With(EstimatorKind::Ekf));
+    let same: Vec<(EstimatorKind, Cells)> =
+        settings.estimators.iter().map(|&k| (k, fig1_table(summary, &settings.methods, Reading::With(k)))).collect();
+    let n = s.robot.state_dim();
+    let consistency = consistency_table(summary, &settings.methods, &settings.estimators, n, settings.runs);
     let pairwise = pairwise_table(summary, Reading::Letter);
     let failed = format!(
         "Paths without a random feasible path: {}. Paths left out per method (no complete estimate): {}.",
@@ -99,7 +102,8 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let md = format!(
         "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
          ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
-         ## Every path estimated with the same `ekf` (comparing paths, not filters)\n\n{}\n\
+         {}\
+         ## Consistency: NEES at t_f (n = {n} for a consistent filter)\n\n{}\n\
          ## Pairwise comparisons (letter pairing; p < 1e-4 shown as 0)\n\n{}\n",
         s.name,
         command_line(),
@@ -111,7 +115,13 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
         run.wall,
         failed,
         markdown_table(&letter.0, &letter.1),
-        markdown_table(&all_ekf.0, &all_ekf.1),
+        same.iter()
+            .map(|(k, t)| format!(
+                "## Every path estimated with the same `{k}` (comparing paths, not filters)\n\n{}\n",
+                markdown_table(&t.0, &t.1)
+            ))
+            .collect::<String>(),
+        markdown_table(&consistency.0, &consistency.1),
         markdown_table(&pairwise.0, &pairwise.1),
     );
     let fig1 = fig1(&panels(summary, &settings.methods))?;
@@ -127,11 +137,10 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let bounds = crate::commands::plan::box_of(s);
     let paths = paths_figure(&sets, &s.sensor.markers, bounds)?;
     paths.write("--out", &dir.join("paths.svg"), &dir.join("paths.png"))?;
-    let tables: Vec<Table> = vec![
-        ("Fig. 1 table, the letter's pairing".into(), letter.0, letter.1),
-        ("Every path estimated with ekf".into(), all_ekf.0, all_ekf.1),
-        ("Pairwise comparisons (letter pairing)".into(), pairwise.0, pairwise.1),
-    ];
+    let mut tables: Vec<Table> = vec![("Fig. 1 table, the letter's pairing".into(), letter.0, letter.1)];
+    tables.extend(same.into_iter().map(|(k, t)| (format!("Every path estimated with {k}"), t.0, t.1)));
+    tables.push(("Consistency: NEES at t_f".into(), consistency.0, consistency.1));
+    tables.push(("Pairwise comparisons (letter pairing)".into(), pairwise.0, pairwise.1));
     let svgs = vec![
         ("Fig. 1: RMS of the final error, information, optimisation time".to_string(), fig1.svg),
         ("Every path per method".to_string(), paths.svg),

@@ -1,8 +1,9 @@
 //! The tables and the Fig. 1 panels of an experiment, from its summary: the letter's pairing,
-//! every path with the same `ekf`, and the pairwise comparisons.
+//! every path with the same estimator, the estimators' consistency, and the pairwise comparisons.
 
 use crate::figures::{Bar, Panel};
-use flatsense::experiment::stats::display_p_value;
+use flatsense::estimate::EstimatorKind;
+use flatsense::experiment::stats::{display_p_value, nees_band};
 use flatsense::experiment::{Metric, PathMethod, Reading, Summary, summary_key};
 
 /// A table: header cells and rows of cells.
@@ -90,6 +91,43 @@ pub fn fig1_table(summary: &Summary, methods: &[PathMethod], reading: Reading) -
             ]
         })
         .collect();
+    (header, rows)
+}
+
+/// The consistency of every estimator on every method's paths: the mean NEES at `t_f` over the
+/// paths (each path's mean over its runs) against the 95 % band of the mean of `paths x runs`
+/// NEES values of a consistent filter of dimension `n`, and the mean fraction of runs above the
+/// 95 % quantile of `chi^2_n`.
+pub fn consistency_table(
+    summary: &Summary,
+    methods: &[PathMethod],
+    estimators: &[EstimatorKind],
+    n: usize,
+    runs: usize,
+) -> Cells {
+    let header: Vec<String> =
+        ["method", "estimator", "NEES(t_f)", "95 % band", "inside", "runs above χ²(0.95)"].map(String::from).to_vec();
+    let mut rows = Vec::new();
+    for &m in methods {
+        for &k in estimators {
+            let reading = Reading::With(k);
+            let entry = |metric| summary.methods.get(&m).and_then(|t| t.get(&summary_key(metric, reading)));
+            let (Some(nees), above) = (entry(Metric::NeesFinal), entry(Metric::NeesAbove95)) else {
+                rows.push(vec![m.name().into(), k.name().into(), "n/a".into(), "".into(), "".into(), "".into()]);
+                continue;
+            };
+            let (lo, hi) = nees_band(n, nees.count * runs);
+            let inside = if nees.mean >= lo && nees.mean <= hi { "yes" } else { "no" };
+            rows.push(vec![
+                m.name().into(),
+                k.name().into(),
+                format!("{:.3} ± {:.3}", nees.mean, nees.std),
+                format!("[{lo:.3}, {hi:.3}]"),
+                inside.into(),
+                above.map_or("n/a".into(), |a| format!("{:.1} %", 100.0 * a.mean)),
+            ]);
+        }
+    }
     (header, rows)
 }
 
