@@ -1,6 +1,7 @@
-//! One estimator run (`ekf`, `flat_ekf`: every prediction and update over the horizon) per case on
-//! the executed first seeded random feasible start, with fixed noise draws (the filters
-//! are 20 runs x 2 estimators x 3 methods of every Monte-Carlo path).
+//! One estimator run (each of `ekf`, `flat_ekf`, `flat_ekf_linearized`, `flat_ekf_applied`,
+//! `ukf`: every prediction and update over the horizon) per case on the executed first seeded
+//! random feasible start, with fixed noise draws (the filters are 20 runs x the chosen estimators
+//! x 3 methods of every Monte-Carlo path).
 //!
 //! `cargo bench -p flatsense --bench estimator [-- FILTER]`
 

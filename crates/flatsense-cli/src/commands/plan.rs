@@ -9,12 +9,13 @@ use anyhow::{Context, Result};
 use flatsense::AnyProblem;
 use flatsense::gramian::Method;
 use flatsense::plan::{InitialGuess, PlanOutcome, Status};
+use flatsense::problem::BetweenSamples;
 use serde_json::{Value, json};
 use std::path::Path;
 
 /// The plan object (written file and `--json` stdout).
 pub fn plan_json(o: &PlanOutcome) -> Value {
-    json!({
+    let mut v = json!({
         "method": o.method.name(),
         "status": o.status.name(),
         "iterations": o.evaluations,
@@ -26,7 +27,26 @@ pub fn plan_json(o: &PlanOutcome) -> Value {
         "max_violation": o.max_violation,
         "control_points": o.control_points,
         "initial_guess": o.initial_guess,
-    })
+    });
+    between_samples_json(&mut v, &o.between_samples);
+    v
+}
+
+/// `max_violation_fine`, `worst_constraint_fine` and `feasible_between_samples` of a plan
+/// checked between its samples (`max_violation_fine` null when the fine grid cannot be sampled).
+pub fn between_samples_json(v: &mut Value, check: &Result<BetweenSamples, String>) {
+    match check {
+        Ok(b) => {
+            v["max_violation_fine"] = json!(b.max_violation);
+            v["worst_constraint_fine"] = json!(b.worst_constraint);
+            v["feasible_between_samples"] = json!(b.feasible());
+        }
+        Err(reason) => {
+            v["max_violation_fine"] = Value::Null;
+            v["worst_constraint_fine"] = json!(reason);
+            v["feasible_between_samples"] = json!(false);
+        }
+    }
 }
 
 /// Sampled positions of a path given by its control points.
@@ -93,6 +113,11 @@ pub fn run(
         crate::outln!("lambda_min      {}", num(outcome.lambda_min));
         crate::outln!("lambda_min_as   {}  (exact Gramian)", num(outcome.lambda_min_as));
         crate::outln!("max_violation   {}", num(outcome.max_violation));
+        match &outcome.between_samples {
+            Ok(b) if b.feasible() => crate::outln!("between samples feasible (max violation {})", num(b.max_violation)),
+            Ok(b) => crate::outln!("between samples {} violated by {}", b.worst_constraint, num(b.max_violation)),
+            Err(reason) => crate::outln!("between samples cannot be sampled: {reason}"),
+        }
         if let Some(m) = &outcome.message {
             crate::outln!("note            {m}");
         }

@@ -13,7 +13,7 @@ use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, solve};
-use crate::problem::Problem;
+use crate::problem::{BetweenSamples, Problem};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
@@ -122,6 +122,9 @@ pub struct MethodResult {
     pub objective: f64,
     /// `lambda_min` of the exact (`as`) Gramian of the path
     pub lambda_min_gramian: f64,
+    /// the path's constraints on a grid ten times finer than the solver's samples
+    /// ([`Problem::check_between_samples`]; `Err` with the reason when it cannot be sampled)
+    pub between_samples: Result<BetweenSamples, String>,
     /// metrics of each estimator (`None` when every run of it failed)
     pub estimators: BTreeMap<EstimatorKind, Option<EstimatorMetrics>>,
     /// the first error met, if any
@@ -220,6 +223,7 @@ where
     M: FlatSystem<N, K, NE>,
 {
     let PathPlan { control_points, status, evaluations, solve_seconds, mut objective, mut message } = path;
+    let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let mut estimators = BTreeMap::new();
     let mut lambda_min_gramian = f64::NAN;
@@ -260,6 +264,7 @@ where
         solve_seconds,
         objective,
         lambda_min_gramian,
+        between_samples,
         estimators,
         message,
     }

@@ -150,6 +150,9 @@ pub struct Summary {
     pub excluded: BTreeMap<PathMethod, usize>,
     /// path indices without a random feasible path
     pub failed_paths: Vec<usize>,
+    /// per method, the paths that violate a constraint between the solver's samples
+    /// ([`crate::problem::Problem::check_between_samples`])
+    pub infeasible_between_samples: BTreeMap<PathMethod, usize>,
 }
 
 /// The key of a metric in [`Summary::methods`]: `rms_final` (read with `ekf`, or a path metric),
@@ -215,6 +218,12 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod], estimators: &[E
         summary.methods.insert(m, table);
         let complete = values(results, m, Metric::RmsFinal, Reading::Letter).len();
         summary.excluded.insert(m, results.len() - complete);
+        let flagged = results
+            .iter()
+            .filter_map(|p| p.methods.get(&m))
+            .filter(|r| !r.between_samples.as_ref().is_ok_and(|b| b.feasible()))
+            .count();
+        summary.infeasible_between_samples.insert(m, flagged);
     }
     for (a, b) in pairs(methods) {
         for metric in Metric::ALL {

@@ -12,8 +12,8 @@ use crate::error::Error;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
-use crate::problem::ConstraintRows;
 use crate::problem::Problem;
+use crate::problem::{BetweenSamples, ConstraintRows};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 
@@ -36,6 +36,10 @@ pub struct PlanOutcome {
     pub lambda_min_as: f64,
     /// largest constraint violation at the plan (>= 0)
     pub max_violation: f64,
+    /// the plan's constraints on a grid ten times finer than the samples the solver saw
+    /// ([`Problem::check_between_samples`]); `Err` with the reason when that grid cannot be
+    /// sampled (a violation too)
+    pub between_samples: Result<BetweenSamples, String>,
     /// the decision vector of the plan
     pub x: Vec<f64>,
     /// all `L` control points of the plan
@@ -90,6 +94,7 @@ where
         }
     };
     let control_points = rows(&evaluator.control_points(&outcome.x));
+    let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
     // spectra at the plan (the exact Gramian too)
     let (lambda_min, lambda_min_as) = match evaluator.evaluate(&outcome.x) {
         Ok(s) => {
@@ -108,6 +113,7 @@ where
         lambda_min,
         lambda_min_as,
         max_violation: outcome.max_violation,
+        between_samples,
         x: outcome.x,
         control_points,
         initial_guess,

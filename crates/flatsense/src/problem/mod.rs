@@ -4,13 +4,16 @@
 //! - [`Problem`] and its constructor [`Problem::new`] from a model, a sensor and a [`ProblemSpec`];
 //! - [`constraints`]: the constraints `g <= 0` at the half-step samples, their labels and blocks;
 //! - `gradient`: the objective's gradient along a dual trajectory, and the partial passes;
-//! - `evaluation`: every method's Gramian and the constraints at a given path.
+//! - `evaluation`: every method's Gramian and the constraints at a given path;
+//! - `between_samples`: a plan's constraints on a grid ten times finer than the samples.
 
+mod between_samples;
 pub mod constraints;
 mod evaluation;
 mod gradient;
 mod spec;
 
+pub use between_samples::{BetweenSamples, FINE_REFINEMENT};
 pub use constraints::ConstraintKind;
 pub use evaluation::{Evaluation, MethodEvaluation};
 pub use spec::{Algorithm, ConstraintRows, DEFAULT_MAX_EVALUATIONS, ProblemSpec, RandomConfig, SolverConfig};

@@ -12,6 +12,7 @@ use flatsense::experiment::{
 };
 use flatsense::gramian::Method;
 use flatsense::plan::Status;
+use flatsense::problem::BetweenSamples;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -116,6 +117,7 @@ fn result(
         solve_seconds,
         objective: 1.0,
         lambda_min_gramian,
+        between_samples: Ok(BetweenSamples { max_violation: 0.0, worst_constraint: String::new() }),
         estimators: BTreeMap::from([(EstimatorKind::Ekf, ekf), (EstimatorKind::FlatEkf, flat_ekf)]),
         message: None,
     }
@@ -146,6 +148,16 @@ fn hand_made() -> Vec<PathResult> {
             PathResult { index: i, methods, error: None }
         })
         .collect()
+}
+
+/// [`hand_made`] with path 1's AS plan violating a bound between its samples and path 2's AS-FL
+/// plan unsampleable on the fine grid.
+fn hand_made_between_samples() -> Vec<PathResult> {
+    let mut results = hand_made();
+    let violated = BetweenSamples { max_violation: 0.3, worst_constraint: "bounds.input.omega upper".into() };
+    results[1].methods.get_mut(&AS).expect("as").between_samples = Ok(violated);
+    results[2].methods.get_mut(&AS_FL).expect("as-fl").between_samples = Err("zero parametric speed".into());
+    results
 }
 
 fn mean_std(summary: &Summary, method: PathMethod, key: &str) -> (f64, f64, usize) {
@@ -192,6 +204,11 @@ fn summary_statistics_of_a_hand_computed_case() {
     assert_eq!(summary.excluded[&RANDOM], 0);
     assert_eq!(summary.excluded[&AS], 0);
     assert_eq!(summary.excluded[&AS_FL], 1);
+    // every plan holds its constraints between the samples; a violation or an unsampleable fine
+    // grid is counted
+    assert!(summary.infeasible_between_samples.values().all(|&n| n == 0));
+    let flagged = summarize(&hand_made_between_samples(), &[RANDOM, AS, AS_FL], &LETTER).infeasible_between_samples;
+    assert_eq!((flagged[&RANDOM], flagged[&AS], flagged[&AS_FL]), (0, 1, 1));
 
     // improvements: positive when better, in percent of the baseline's mean
     let ekf = Reading::With(EstimatorKind::Ekf);

@@ -1,6 +1,7 @@
 //! A finished experiment and its `results.json`: every path's methods and metrics, the summary,
 //! the comparisons, and the run's identity with the scenario it ran.
 
+use crate::commands::plan::between_samples_json;
 use flatsense::AnyProblem;
 use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::{ExperimentSettings, MethodResult, Metric, PathResult, Summary};
@@ -57,6 +58,7 @@ fn method_json(r: &MethodResult, estimators: &[EstimatorKind]) -> Value {
         "lambda_min_gramian": r.lambda_min_gramian,
         "message": r.message,
     });
+    between_samples_json(&mut v, &r.between_samples);
     for kind in estimators {
         v[kind.name()] = metrics_json(r.estimators.get(kind).unwrap_or(&None));
     }
@@ -127,6 +129,11 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "wall_seconds": run.wall,
         "failed_paths": summary.failed_paths,
         "excluded": summary.excluded.iter().map(|(m, n)| (m.name().to_string(), json!(n))).collect::<serde_json::Map<_, _>>(),
+        "infeasible_between_samples": summary
+            .infeasible_between_samples
+            .iter()
+            .map(|(m, n)| (m.name().to_string(), json!(n)))
+            .collect::<serde_json::Map<_, _>>(),
         "paths": paths,
         "summary": summary_value,
         "comparisons": comparisons,

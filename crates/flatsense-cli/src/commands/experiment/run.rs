@@ -14,6 +14,7 @@ use crate::report::{Table, html_report, markdown_table};
 use anyhow::{Context, Result};
 use flatsense::estimate::EstimatorKind;
 use flatsense::experiment::{PathResult, Reading, summarize};
+use flatsense::problem::FINE_REFINEMENT;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::Path;
@@ -98,6 +99,15 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
         "Paths without a random feasible path: {}. Paths left out per method (no complete estimate): {}.",
         summary.failed_paths.len(),
         summary.excluded.iter().map(|(m, n)| format!("{} {n}", m.name())).collect::<Vec<_>>().join(", ")
+    );
+    let failed = format!(
+        "{failed} Paths violating a constraint between the solver's samples (a grid {FINE_REFINEMENT} times finer): {}.",
+        summary
+            .infeasible_between_samples
+            .iter()
+            .map(|(m, n)| format!("{} {n}", m.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let md = format!(
         "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
