@@ -50,20 +50,20 @@ fn covariance_weight(i: usize, n: usize) -> f64 {
     if i == 0 { CENTRAL_COVARIANCE_WEIGHT } else { 0.5 / n as f64 }
 }
 
-/// `a - b` with the components `angles` says wrapped to `(-pi, pi]`.
-fn difference(a: &DVector<f64>, b: &DVector<f64>, angle: impl Fn(usize) -> bool) -> DVector<f64> {
-    DVector::from_fn(a.len(), |i, _| if angle(i) { wrap_angle(a[i] - b[i]) } else { a[i] - b[i] })
+/// `a - b` (state) with the components `angle` says wrapped to `(-pi, pi]`.
+fn state_difference<const N: usize>(
+    a: &SVector<f64, N>,
+    b: &SVector<f64, N>,
+    angle: impl Fn(usize) -> bool,
+) -> SVector<f64, N> {
+    SVector::from_fn(|i, _| if angle(i) { wrap_angle(a[i] - b[i]) } else { a[i] - b[i] })
 }
 
-/// The weighted mean of `points` (each of length `d`), angle components averaged about the
-/// central point.
-fn weighted_mean(points: &[DVector<f64>], n: usize, angle: impl Fn(usize) -> bool + Copy) -> DVector<f64> {
-    let center = &points[0];
-    let mut mean = center.clone();
-    for (i, point) in points.iter().enumerate() {
-        mean += difference(point, center, angle) * mean_weight(i, n);
+/// `a_i - b_i` (measurements) with the components `angle` says wrapped, written to `out`.
+fn measurement_difference(a: &DVector<f64>, b: &DVector<f64>, angle: impl Fn(usize) -> bool, out: &mut DVector<f64>) {
+    for i in 0..a.len() {
+        out[i] = if angle(i) { wrap_angle(a[i] - b[i]) } else { a[i] - b[i] };
     }
-    mean
 }
 
 impl<const N: usize> Ukf<N> {
@@ -99,14 +99,18 @@ impl<const N: usize> Ukf<N> {
         angle: impl Fn(usize) -> bool + Copy,
     ) -> Result<(), EstimateError> {
         let points = sigma_points(&self.q_hat, &self.covariance).ok_or(self.not_positive_definite())?;
-        let moved: Vec<DVector<f64>> = points.iter().map(|x| DVector::from_column_slice(f(x).as_slice())).collect();
-        let mean = weighted_mean(&moved, N, angle);
+        let moved: Vec<SVector<f64, N>> = points.iter().map(f).collect();
+        let center = moved[0];
+        let mut mean = center;
+        for (i, x) in moved.iter().enumerate() {
+            mean += state_difference(x, &center, angle) * mean_weight(i, N);
+        }
         let mut p = SMatrix::<f64, N, N>::zeros();
         for (i, x) in moved.iter().enumerate() {
-            let d = SVector::<f64, N>::from_column_slice(difference(x, &mean, angle).as_slice());
+            let d = state_difference(x, &mean, angle);
             p += d * d.transpose() * covariance_weight(i, N);
         }
-        self.q_hat = SVector::from_column_slice(mean.as_slice());
+        self.q_hat = mean;
         self.covariance = (p + p.transpose()) * 0.5;
         Ok(())
     }
@@ -149,24 +153,30 @@ impl<const N: usize> Ukf<N> {
     ) -> Result<(), EstimateError> {
         let points = sigma_points(&self.q_hat, &self.covariance).ok_or(self.not_positive_definite())?;
         let predicted: Vec<DVector<f64>> = points.iter().map(&h).collect();
-        let z_mean = weighted_mean(&predicted, N, measurement_angle);
-        let q_mean = DVector::from_column_slice(self.q_hat.as_slice());
+        let p = z.len();
+        let mut dz = DVector::<f64>::zeros(p);
+        let mut z_mean = predicted[0].clone();
+        for (i, zi) in predicted.iter().enumerate() {
+            measurement_difference(zi, &predicted[0], measurement_angle, &mut dz);
+            z_mean.axpy(mean_weight(i, N), &dz, 1.0);
+        }
         let mut s = r.clone();
-        let mut c = DMatrix::<f64>::zeros(N, z.len());
+        let mut c = DMatrix::<f64>::zeros(N, p);
         for (i, (x, zi)) in points.iter().zip(&predicted).enumerate() {
             let w = covariance_weight(i, N);
-            let dz = difference(zi, &z_mean, measurement_angle);
-            let dx = difference(&DVector::from_column_slice(x.as_slice()), &q_mean, state_angle);
-            s += &dz * dz.transpose() * w;
-            c += &dx * dz.transpose() * w;
+            measurement_difference(zi, &z_mean, measurement_angle, &mut dz);
+            let dx = state_difference(x, &self.q_hat, state_angle);
+            s.ger(w, &dz, &dz, 1.0);
+            c.ger(w, &dx, &dz, 1.0);
         }
         let singular = EstimateError::SingularInnovation { filter: EstimatorKind::Ukf, step: self.step };
         let s_chol = s.clone().cholesky().ok_or(singular)?;
         // K = C S^-1: solve S K^T = C^T
         let gain = s_chol.solve(&c.transpose()).transpose();
-        let innovation = difference(z, &z_mean, measurement_angle);
-        let correction = &gain * innovation;
-        let update = &gain * &s * gain.transpose();
+        measurement_difference(z, &z_mean, measurement_angle, &mut dz);
+        let correction = &gain * &dz;
+        // K S K^T = C K^T
+        let update = &c * gain.transpose();
         self.q_hat += SVector::<f64, N>::from_column_slice(correction.as_slice());
         let p = self.covariance - SMatrix::<f64, N, N>::from_column_slice(update.as_slice());
         self.covariance = (p + p.transpose()) * 0.5;
