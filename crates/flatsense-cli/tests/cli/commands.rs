@@ -349,6 +349,9 @@ fn bad_inputs_exit_2_without_panic_or_output() {
     failure(&args, &["--estimators", "kalman", "flat_ekf_linearized"]);
     let args = ["experiment", "unicycle", "--estimators", "ekf,ekf", "--paths", "1", "--out", &out_s];
     failure(&args, &["--estimators", "twice"]);
+    // unknown truth protocol
+    let args = ["experiment", "unicycle", "--truth", "sideways", "--paths", "1", "--out", &out_s];
+    failure(&args, &["--truth", "sideways", "on_plan", "perturbed"]);
     // no paths
     failure(&["experiment", "unicycle", "--paths", "0", "--out", &out_s], &["--paths"]);
     // a scenario with an unknown key

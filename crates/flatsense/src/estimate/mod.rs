@@ -6,7 +6,8 @@
 //! - [`ukf`]: the `ukf`, an unscented Kalman filter on the original model;
 //! - [`flat_ekf`]: the flat filters on the Brunovsky state (the letter's `flat_ekf`,
 //!   `flat_ekf_linearized`, `flat_ekf_applied`), the covariance of `q` by letter eq. (11);
-//! - `kalman`: the range innovation and the Joseph update the filters share.
+//! - `kalman`: the range innovation and the Joseph update the filters share;
+//! - [`TruthProtocol`]: where the truth and the estimate start.
 //!
 //! This module holds what every filter shares: the [`Estimator`] trait, the filter names, the
 //! error type and the wrapped state error.
@@ -14,13 +15,16 @@
 pub mod ekf;
 pub mod flat_ekf;
 mod kalman;
+mod protocol;
 pub mod run;
 pub mod ukf;
 
 pub use ekf::{Ekf, step_jacobian};
 pub use flat_ekf::{FlatEkf, FlatPropagation, FlatStep};
+pub use protocol::{TruthProtocol, UnknownProtocol};
 pub use run::{
-    FilterRun, FilterSetup, execute, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf, run_ukf,
+    FilterRun, FilterSetup, execute, execute_from, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf,
+    run_ukf,
 };
 pub use ukf::Ukf;
 

@@ -25,14 +25,29 @@ pub fn execute<M, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
+    match traj.state.first() {
+        Some(&q0) => execute_from(model, traj, &q0),
+        None => Vec::new(),
+    }
+}
+
+/// [`execute`] from the true start `q_start` (the plan's inputs, open-loop, whatever the start).
+pub fn execute_from<M, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    traj: &Trajectory<f64, N, K, NE>,
+    q_start: &SVector<f64, N>,
+) -> Vec<SVector<f64, N>>
+where
+    M: FlatSystem<N, K, NE>,
+{
     let steps = traj.horizon.steps.min(traj.len().saturating_sub(1) / 2);
     let dt = traj.horizon.step;
     let mut truth = Vec::with_capacity(steps + 1);
-    let Some(&q0) = traj.state.first() else {
+    if traj.is_empty() {
         return truth;
-    };
-    truth.push(q0);
-    let mut q = q0;
+    }
+    truth.push(*q_start);
+    let mut q = *q_start;
     for i in 0..steps {
         q = rk4_step(model, &q, &traj.input[2 * i], &traj.input[2 * i + 1], traj.input_left(2 * i + 2), dt);
         truth.push(q);

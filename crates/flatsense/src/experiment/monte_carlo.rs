@@ -7,7 +7,7 @@
 //! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
 //! do not depend on the number of threads.
 
-use crate::estimate::{EstimatorKind, FilterSetup, execute, measurements, run_estimator};
+use crate::estimate::{EstimatorKind, FilterSetup, TruthProtocol, execute, execute_from, measurements, run_estimator};
 use crate::experiment::stats::{chi_square_quantile, median};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
@@ -85,6 +85,8 @@ pub struct ExperimentSettings {
     pub methods: Vec<PathMethod>,
     /// estimators run over every path ([`EstimatorKind::DEFAULT`]: the letter's two)
     pub estimators: Vec<EstimatorKind>,
+    /// where the truth and the estimate start
+    pub truth: TruthProtocol,
 }
 
 /// Metrics of one estimator on one path.
@@ -271,7 +273,10 @@ where
 }
 
 /// Runs estimator `kind` `settings.runs` times over the executed path (common random numbers:
-/// run `m` of path `index` draws the same initial estimate and noise for every method).
+/// run `m` of path `index` draws the same start offset and noise for every method and
+/// estimator). `truth` is the plan executed from its start; under
+/// [`TruthProtocol::Perturbed`] each run executes it from `q0 + N(0, P0)` instead and the
+/// estimate starts at `q0`.
 fn estimate_runs<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
@@ -301,7 +306,15 @@ where
     for run in 0..settings.runs {
         let mut rng = run_rng(settings.seed, index, run);
         let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
-        let q_hat0 = problem.initial_state + l0 * xi;
+        let drawn = problem.initial_state + l0 * xi;
+        let perturbed;
+        let (truth, q_hat0) = match settings.truth {
+            TruthProtocol::OnPlan => (truth, drawn),
+            TruthProtocol::Perturbed => {
+                perturbed = execute_from(&problem.model, traj, &drawn);
+                (perturbed.as_slice(), problem.initial_state)
+            }
+        };
         let z = measurements(&problem.model, &problem.info.sensor, truth, &mut rng);
         let outcome = run_estimator(kind, &setup, traj, truth, &z, &q_hat0);
         match outcome {

@@ -1,7 +1,7 @@
 //! The scenario schema: one serde struct per TOML table, with the defaults of the optional tables.
 
 use super::RobotConfig;
-use crate::estimate::EstimatorKind;
+use crate::estimate::{EstimatorKind, TruthProtocol};
 use crate::sensor::NoiseCovariance;
 use std::collections::BTreeMap;
 
@@ -56,6 +56,26 @@ pub struct Scenario {
     /// The Monte-Carlo experiment (`[experiment]`, defaulted).
     #[serde(default)]
     pub experiment: ExperimentConfig,
+    /// How the plans are executed (`[execution]`, defaulted; not written into the resolved
+    /// scenario when it is the default, so that the identity of a scenario that does not set it
+    /// stays as it was).
+    #[serde(default, skip_serializing_if = "ExecutionConfig::is_default")]
+    pub execution: ExecutionConfig,
+}
+
+/// How the experiment executes its plans (`[execution]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExecutionConfig {
+    /// Where the truth and the estimate start: `on_plan` (the letter's, default) or `perturbed`.
+    pub truth: TruthProtocol,
+}
+
+impl ExecutionConfig {
+    /// Whether every field has its default.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// What the sensor measures (`[sensor] kind`).

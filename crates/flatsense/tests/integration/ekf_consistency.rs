@@ -37,7 +37,7 @@
 
 use crate::common::{QUADROTOR_GENTLE_PATH, UNICYCLE_PATH};
 use flatsense::AnyProblem;
-use flatsense::estimate::{EstimateError, EstimatorKind, execute, measurements, run_estimator};
+use flatsense::estimate::{EstimateError, EstimatorKind, execute, execute_from, measurements, run_estimator};
 use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::Problem;
@@ -296,3 +296,59 @@ fn started_on_the_truth_without_noise_every_filter_stays_on_it() {
         assert!(run.final_error.amax() < tolerance, "{kind}: final error {:?}", run.final_error);
     }
 }
+
+/// Average NEES at `t_f` of every estimator (in [`EstimatorKind::ALL`] order) over [`RUNS`]
+/// seeded runs of the perturbed protocol: the truth starts at `q0 + N(0, P0)` and leaves the
+/// plan, the estimate starts at `q0`.
+fn average_nees_perturbed<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE>,
+    traj: &Trajectory<f64, N, K, NE>,
+) -> [f64; 5] {
+    let setup = crate::common::filter_setup(problem);
+    let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
+    let l0 = p0.cholesky().expect("P0 is SPD").l();
+    let mut sums = [0.0; 5];
+    for run in 0..RUNS {
+        let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
+        let start = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+        let truth = execute_from(&problem.model, traj, &start);
+        assert_eq!(truth[0], start, "the truth starts where it was drawn");
+        let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
+        for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
+            let result = run_estimator(kind, &setup, traj, &truth, &z, &problem.initial_state);
+            *sum += result.map_or(f64::INFINITY, |r| r.nees_final);
+        }
+    }
+    sums.map(|s| s / RUNS as f64)
+}
+
+#[test]
+fn perturbed_truth_consistency() {
+    // where the linearisations hold, the filters that model the applied input stay consistent
+    // when the truth leaves the plan; the letter's flat_ekf, which follows the plan, does not
+    for (name, nees, n) in
+        [("unicycle", perturbed_nees_of(unicycle()), 3), ("quadrotor", perturbed_nees_of(quadrotor()), 6)]
+    {
+        let (lo, hi) = chi_square_interval(n);
+        println!("{name}: perturbed, P0, R x {LINEAR_REGIME}: NEES {nees:.3?}; 99% interval [{lo:.3}, {hi:.3}]");
+        for (kind, value) in EstimatorKind::ALL.iter().zip(nees) {
+            let consistent = matches!(kind, EstimatorKind::Ekf | EstimatorKind::FlatEkfLinearized | EstimatorKind::Ukf);
+            if consistent {
+                assert!(value > lo && value < hi, "{name} {kind}: NEES {value} outside [{lo}, {hi}]");
+            }
+        }
+        let letter = nees[1];
+        assert!(letter > PERTURBED_LETTER_FACTOR * hi, "{name} flat_ekf: NEES {letter} not far above {hi}");
+    }
+}
+
+/// The perturbed NEES of a robot's example path in the linear regime.
+fn perturbed_nees_of<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
+    (mut problem, traj): (Problem<M, N, K, NE>, Trajectory<f64, N, K, NE>),
+) -> [f64; 5] {
+    scale_noise(&mut problem, LINEAR_REGIME);
+    average_nees_perturbed(&problem, &traj)
+}
+
+/// How far above the interval the letter's flat_ekf ends on a truth that leaves the plan.
+const PERTURBED_LETTER_FACTOR: f64 = 2.0;

@@ -5,7 +5,7 @@
 //! p-values, and a missing value left out and counted.
 
 use crate::common::unicycle_problem;
-use flatsense::estimate::EstimatorKind;
+use flatsense::estimate::{EstimatorKind, TruthProtocol};
 use flatsense::experiment::run_path;
 use flatsense::experiment::{
     EstimatorMetrics, ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize,
@@ -24,7 +24,14 @@ const AS: PathMethod = PathMethod::Plan(Method::As);
 const AS_FL: PathMethod = PathMethod::Plan(Method::AsFl);
 
 fn settings(seed: u64) -> ExperimentSettings {
-    ExperimentSettings { paths: 3, runs: 3, seed, methods: vec![RANDOM, AS, AS_FL], estimators: LETTER.to_vec() }
+    ExperimentSettings {
+        paths: 3,
+        runs: 3,
+        seed,
+        methods: vec![RANDOM, AS, AS_FL],
+        estimators: LETTER.to_vec(),
+        truth: TruthProtocol::OnPlan,
+    }
 }
 
 /// The results with every timing field zeroed, written out in full (`Debug` prints every float
@@ -77,8 +84,14 @@ fn the_same_seed_gives_the_same_results_whatever_the_threads() {
 #[test]
 fn another_seed_changes_the_random_paths() {
     let problem = unicycle_problem();
-    let random_only =
-        |seed| ExperimentSettings { paths: 3, runs: 1, seed, methods: vec![RANDOM], estimators: LETTER.to_vec() };
+    let random_only = |seed| ExperimentSettings {
+        paths: 3,
+        runs: 1,
+        seed,
+        methods: vec![RANDOM],
+        estimators: LETTER.to_vec(),
+        truth: TruthProtocol::OnPlan,
+    };
     let path = |seed, i| run_path(&problem, &random_only(seed), i).methods[&RANDOM].control_points.clone();
     for i in 0..3 {
         let (a, b) = (path(5, i), path(6, i));

@@ -341,6 +341,8 @@ fn every_other_invalid_value_names_its_field_and_value() {
             vec!["as", "random", "as"],
             "experiment.methods[2] = \"as\" repeats experiment.methods[0]",
         ),
+        on_unicycle("execution.truth", "sideways", "unknown variant `sideways`, expected `on_plan` or `perturbed`"),
+        on_unicycle("execution.control", "tracking", "unknown field `control`"),
         on_unicycle("experiment.estimators", Value::Array(Vec::new()), "experiment.estimators is empty"),
         on_unicycle(
             "experiment.estimators",

@@ -2,7 +2,7 @@
 //! bounded before anything is allocated.
 
 use anyhow::{Context, Result, bail};
-use flatsense::estimate::EstimatorKind;
+use flatsense::estimate::{EstimatorKind, TruthProtocol};
 use flatsense::experiment::{ExperimentSettings, PathMethod};
 use flatsense::scenario::{Scenario, check_experiment_size};
 use std::path::PathBuf;
@@ -32,6 +32,10 @@ pub struct Args {
     /// (default: the scenario's experiment.estimators, ekf and flat_ekf)
     #[arg(long, value_delimiter = ',')]
     pub estimators: Option<Vec<String>>,
+    /// where the truth and the estimate start: on_plan (the letter's) or perturbed (default: the
+    /// scenario's execution.truth, on_plan)
+    #[arg(long)]
+    pub truth: Option<String>,
     /// worker threads (default: all cores, at most 1024); results do not depend on it
     #[arg(long)]
     pub threads: Option<usize>,
@@ -51,6 +55,10 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let names = args.estimators.clone().or_else(|| s.experiment.estimators.clone()).unwrap_or_else(default);
     let parse = |name: &str| name.parse::<EstimatorKind>().ok();
     let estimators = parsed("--estimators", "estimator", &names, &EstimatorKind::NAMES, parse)?;
+    let truth = match &args.truth {
+        Some(name) => name.parse::<TruthProtocol>().map_err(|e| anyhow::anyhow!("--truth: {e}"))?,
+        None => s.execution.truth,
+    };
     let paths = args.paths.unwrap_or_else(|| s.paths());
     let runs = args.runs.unwrap_or(s.experiment.runs);
     if paths == 0 {
@@ -63,7 +71,7 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let field_paths = if args.paths.is_some() { "--paths" } else { "experiment.paths" };
     let field_runs = if args.runs.is_some() { "--runs" } else { "experiment.runs" };
     check_experiment_size(paths, runs, field_paths, field_runs)?;
-    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods, estimators })
+    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods, estimators, truth })
 }
 
 /// The entries of a comma-separated list `flag` of `what`s, each one of `known`, none repeated.

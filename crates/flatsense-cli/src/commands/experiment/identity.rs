@@ -34,6 +34,7 @@ pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: 
         "runs": settings.runs,
         "methods": settings.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "estimators": settings.estimators.iter().map(|k| k.name()).collect::<Vec<_>>(),
+        "truth": settings.truth.name(),
     })
 }
 

@@ -122,6 +122,7 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "scenario_hash": run.scenario_hash,
         "scenario_toml": run.scenario_toml,
         "seed": run.settings.seed,
+        "truth": run.settings.truth.name(),
         "run": run.identity,
         "command": command_line(),
         "threads": run.threads,

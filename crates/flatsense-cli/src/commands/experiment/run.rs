@@ -110,7 +110,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
             .join(", ")
     );
     let md = format!(
-        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
+        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, truth {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
          ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
          {}\
          ## Consistency: NEES at t_f (n = {n} for a consistent filter)\n\n{}\n\
@@ -120,6 +120,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
         settings.paths,
         settings.runs,
         settings.seed,
+        settings.truth,
         run.threads,
         cores(),
         run.wall,
