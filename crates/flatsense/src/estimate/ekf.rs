@@ -3,7 +3,7 @@
 //! step for the covariance, no process noise, and a Joseph-form range update.
 
 use super::kalman::{UpdateScratch, innovation, joseph_update};
-use super::{EstimateError, Estimator, EstimatorKind};
+use super::{EstimateError, Estimator, EstimatorKind, check_finite};
 use crate::model::{FlatSystem, rk4_step};
 use crate::sensor::{Sensed, Sensor};
 use nalgebra::{DVector, SMatrix, SVector};
@@ -74,14 +74,7 @@ impl<const N: usize> Ekf<N> {
     }
 
     fn check(&self) -> Result<(), EstimateError> {
-        let non_finite = |quantity| EstimateError::NonFinite { filter: EstimatorKind::Ekf, quantity, step: self.step };
-        if self.q_hat.iter().any(|x| !x.is_finite()) {
-            return Err(non_finite("estimate"));
-        }
-        if self.covariance.iter().any(|x| !x.is_finite()) {
-            return Err(non_finite("covariance"));
-        }
-        Ok(())
+        check_finite(EstimatorKind::Ekf, self.step, &self.q_hat, &self.covariance)
     }
 }
 

@@ -194,6 +194,24 @@ pub trait Estimator<const N: usize> {
     }
 }
 
+/// `NonFinite` when the estimate `q_hat` or its covariance holds a NaN or an infinity (the
+/// check of the filters on `q` after every step).
+pub(crate) fn check_finite<const N: usize>(
+    filter: EstimatorKind,
+    step: usize,
+    q_hat: &SVector<f64, N>,
+    covariance: &SMatrix<f64, N, N>,
+) -> Result<(), EstimateError> {
+    let non_finite = |quantity| EstimateError::NonFinite { filter, quantity, step };
+    if q_hat.iter().any(|x| !x.is_finite()) {
+        return Err(non_finite("estimate"));
+    }
+    if covariance.iter().any(|x| !x.is_finite()) {
+        return Err(non_finite("covariance"));
+    }
+    Ok(())
+}
+
 /// `q_true - q_hat` with the model's angle components wrapped to `(-pi, pi]`.
 pub fn state_error<M, const N: usize, const K: usize, const NE: usize>(
     model: &M,

@@ -11,7 +11,7 @@
 //! `K = C S^-1`, `S = sum w (Z_i - z)(Z_i - z)^T + R`, `C = sum w (X_i - q)(Z_i - z)^T`,
 //! `P <- P - K S K^T`. On a linear system it is the Kalman filter (and the `ekf`) to rounding.
 
-use super::{EstimateError, Estimator, EstimatorKind};
+use super::{EstimateError, Estimator, EstimatorKind, check_finite};
 use crate::linalg::wrap_angle;
 use crate::model::{FlatSystem, rk4_step};
 use crate::sensor::Sensor;
@@ -188,14 +188,7 @@ impl<const N: usize> Ukf<N> {
     }
 
     fn check(&self) -> Result<(), EstimateError> {
-        let non_finite = |quantity| EstimateError::NonFinite { filter: EstimatorKind::Ukf, quantity, step: self.step };
-        if self.q_hat.iter().any(|x| !x.is_finite()) {
-            return Err(non_finite("estimate"));
-        }
-        if self.covariance.iter().any(|x| !x.is_finite()) {
-            return Err(non_finite("covariance"));
-        }
-        Ok(())
+        check_finite(EstimatorKind::Ukf, self.step, &self.q_hat, &self.covariance)
     }
 }
 

@@ -37,7 +37,9 @@
 
 use crate::common::{QUADROTOR_GENTLE_PATH, UNICYCLE_PATH};
 use flatsense::AnyProblem;
-use flatsense::estimate::{EstimateError, EstimatorKind, execute, execute_from, measurements, run_estimator};
+use flatsense::estimate::{
+    EstimateError, EstimatorKind, TruthProtocol, execute, execute_from, measurements, run_estimator,
+};
 use flatsense::horizon::Horizon;
 use flatsense::model::{FlatSystem, PlanarQuadrotor, Unicycle};
 use flatsense::problem::Problem;
@@ -120,19 +122,32 @@ fn execution_error<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, cons
 }
 
 /// Average NEES at `t_f` of every estimator (in [`EstimatorKind::ALL`] order) over [`RUNS`]
-/// seeded runs.
+/// seeded runs of `protocol`: on the plan (truth from `q0`, estimate from `q0 + N(0, P0)`) or
+/// perturbed (truth from `q0 + N(0, P0)`, leaving the plan; estimate from `q0`). A run that fails
+/// counts as an infinite NEES.
 fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE>,
     traj: &Trajectory<f64, N, K, NE>,
+    protocol: TruthProtocol,
 ) -> [f64; 5] {
-    let truth = execute(&problem.model, traj);
+    let on_plan = execute(&problem.model, traj);
     let setup = crate::common::filter_setup(problem);
     let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
     let l0 = p0.cholesky().expect("P0 is SPD").l();
     let mut sums = [0.0; 5];
     for run in 0..RUNS {
         let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
-        let q_hat0 = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+        let drawn = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+        let (truth, q_hat0) = match protocol {
+            TruthProtocol::OnPlan => (on_plan.clone(), drawn),
+            TruthProtocol::Perturbed => (execute_from(&problem.model, traj, &drawn), problem.initial_state),
+        };
+        // on the plan the truth starts at the plan's q(t0) (q0, its heading possibly 2 pi apart)
+        let start = match protocol {
+            TruthProtocol::OnPlan => traj.state[0],
+            TruthProtocol::Perturbed => drawn,
+        };
+        assert!((truth[0] - start).amax() < 1e-9, "the truth starts where the protocol says");
         let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
         for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
             let result = run_estimator(kind, &setup, traj, &truth, &z, &q_hat0);
@@ -169,7 +184,7 @@ fn check_consistency<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, co
     let (lo, hi) = chi_square_interval(N);
     let n = N as f64;
     let name = problem.model.name();
-    let nees = average_nees(&problem, traj);
+    let nees = average_nees(&problem, traj, TruthProtocol::OnPlan);
     let kinds = EstimatorKind::NAMES;
     println!("{name}: scenario noise: NEES {nees:.3?} ({kinds:?}); 99% interval [{lo:.3}, {hi:.3}]");
     let limits = [bounds.ekf, bounds.flat, bounds.linearized, bounds.applied, bounds.ukf];
@@ -177,7 +192,7 @@ fn check_consistency<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, co
         assert!(value > lo && value < bound * n, "{name} {kind} NEES {value} outside ({lo}, {bound} n)");
     }
     scale_noise(&mut problem, LINEAR_REGIME);
-    let nees = average_nees(&problem, traj);
+    let nees = average_nees(&problem, traj, TruthProtocol::OnPlan);
     println!("{name}: P0, R x {LINEAR_REGIME}: NEES {nees:.3?}");
     // where the linearisations hold, every filter but the applied one is consistent
     for (kind, value) in EstimatorKind::ALL.iter().zip(nees).filter(|(k, _)| **k != EstimatorKind::FlatEkfApplied) {
@@ -297,31 +312,6 @@ fn started_on_the_truth_without_noise_every_filter_stays_on_it() {
     }
 }
 
-/// Average NEES at `t_f` of every estimator (in [`EstimatorKind::ALL`] order) over [`RUNS`]
-/// seeded runs of the perturbed protocol: the truth starts at `q0 + N(0, P0)` and leaves the
-/// plan, the estimate starts at `q0`.
-fn average_nees_perturbed<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const NE: usize>(
-    problem: &Problem<M, N, K, NE>,
-    traj: &Trajectory<f64, N, K, NE>,
-) -> [f64; 5] {
-    let setup = crate::common::filter_setup(problem);
-    let p0 = problem.info.prior.try_inverse().expect("P0^-1 is regular");
-    let l0 = p0.cholesky().expect("P0 is SPD").l();
-    let mut sums = [0.0; 5];
-    for run in 0..RUNS {
-        let mut rng = ChaCha8Rng::seed_from_u64(1000 + run as u64);
-        let start = problem.initial_state + l0 * SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
-        let truth = execute_from(&problem.model, traj, &start);
-        assert_eq!(truth[0], start, "the truth starts where it was drawn");
-        let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
-        for (sum, kind) in sums.iter_mut().zip(EstimatorKind::ALL) {
-            let result = run_estimator(kind, &setup, traj, &truth, &z, &problem.initial_state);
-            *sum += result.map_or(f64::INFINITY, |r| r.nees_final);
-        }
-    }
-    sums.map(|s| s / RUNS as f64)
-}
-
 #[test]
 fn perturbed_truth_consistency() {
     // where the linearisations hold, the filters that model the applied input stay consistent
@@ -347,7 +337,7 @@ fn perturbed_nees_of<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, co
     (mut problem, traj): (Problem<M, N, K, NE>, Trajectory<f64, N, K, NE>),
 ) -> [f64; 5] {
     scale_noise(&mut problem, LINEAR_REGIME);
-    average_nees_perturbed(&problem, &traj)
+    average_nees(&problem, &traj, TruthProtocol::Perturbed)
 }
 
 /// How far above the interval the letter's flat_ekf ends on a truth that leaves the plan.
