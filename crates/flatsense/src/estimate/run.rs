@@ -195,15 +195,11 @@ where
     M: FlatSystem<N, K, NE>,
     S: Sensor,
 {
-    check_inputs(setup.sensor, traj, measurements)?;
-    let mut ekf = Ekf::new(*q_hat0, setup.covariance);
-    let dt = traj.horizon.step;
-    for (i, z) in measurements.iter().enumerate() {
-        let u = &traj.input;
-        ekf.predict(setup.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
-        ekf.update(setup.model, setup.sensor, z)?;
-    }
-    Ok(ekf)
+    let ekf = Ekf::new(*q_hat0, setup.covariance);
+    run_on_state(setup, traj, measurements, ekf, |f, [u0, u_mid, u1], dt, z| {
+        f.predict(setup.model, u0, u_mid, u1, dt)?;
+        f.update(setup.model, setup.sensor, z)
+    })
 }
 
 /// Runs the `ukf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
@@ -218,15 +214,31 @@ where
     M: FlatSystem<N, K, NE>,
     S: Sensor,
 {
+    let ukf = Ukf::new(*q_hat0, setup.covariance);
+    run_on_state(setup, traj, measurements, ukf, |f, [u0, u_mid, u1], dt, z| {
+        f.predict(setup.model, u0, u_mid, u1, dt)?;
+        f.update(setup.model, setup.sensor, z)
+    })
+}
+
+/// The loop of a filter on `q`: for each step, `step(filter, [u(t), u(t + dT/2), u(t + dT-)],
+/// dT, z(t + dT))` with the planned physical inputs.
+fn run_on_state<M, S, F, const N: usize, const K: usize, const NE: usize>(
+    setup: &FilterSetup<'_, M, N, NE, S>,
+    traj: &Trajectory<f64, N, K, NE>,
+    measurements: &[DVector<f64>],
+    mut filter: F,
+    mut step: impl FnMut(&mut F, [&SVector<f64, K>; 3], f64, &DVector<f64>) -> Result<(), EstimateError>,
+) -> Result<F, EstimateError>
+where
+    S: Sensor,
+{
     check_inputs(setup.sensor, traj, measurements)?;
-    let mut ukf = Ukf::new(*q_hat0, setup.covariance);
-    let dt = traj.horizon.step;
+    let (u, dt) = (&traj.input, traj.horizon.step);
     for (i, z) in measurements.iter().enumerate() {
-        let u = &traj.input;
-        ukf.predict(setup.model, &u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2), dt)?;
-        ukf.update(setup.model, setup.sensor, z)?;
+        step(&mut filter, [&u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2)], dt, z)?;
     }
-    Ok(ukf)
+    Ok(filter)
 }
 
 /// Runs a flat filter predicting by `propagation` over `t_1 .. t_N` from `q_hat0`, completed by
