@@ -292,6 +292,36 @@ fn experiment_smoke_runs_write_every_file_and_refuse_to_overwrite_another_run() 
     }
 }
 
+#[test]
+fn a_tracking_experiment_reports_its_law_tracking_errors_and_correlations() {
+    let dir = temp_dir("tracking");
+    let extra = ["--control", "tracking", "--truth", "perturbed", "--estimators", "ekf,flat_ekf_linearized"];
+    let r = experiment("unicycle", &dir, &extra);
+    assert_eq!(r["control"], "tracking");
+    assert_eq!(r["poles"], serde_json::json!([-1.0, -2.0]));
+    assert_eq!(r["run"]["control"], "tracking");
+    for p in r["paths"].as_array().expect("paths") {
+        for (name, m) in p["methods"].as_object().expect("methods") {
+            assert!(number(&m["lambda_min_gramian_as_fl"], "as-fl lambda") > 0.0, "{name}");
+            let tracking = number(&m["ekf"]["tracking_error_final"], "tracking error");
+            assert!((0.0..1.0).contains(&tracking), "{name}: tracking error {tracking}");
+            assert!(m["ekf"]["lambda_min_info_known_extension"].is_null(), "the ekf has no extension");
+            let known = number(&m["flat_ekf_linearized"]["lambda_min_info_known_extension"], "known extension");
+            assert!(known >= number(&m["flat_ekf_linearized"]["lambda_min_info"], "lambda") * (1.0 - 1e-9));
+        }
+    }
+    let correlations = r["correlations"].as_array().expect("correlations");
+    // (3 methods + all) x 2 Gramians x (ekf + 2 informations of the flat filter)
+    assert_eq!(correlations.len(), 4 * 2 * 3);
+    let pooled = correlations.iter().find(|c| c["paths"] == "all" && c["gramian"] == "as" && c["estimator"] == "ekf");
+    let pooled = pooled.expect("the pooled correlation of the as Gramian with the ekf");
+    assert_eq!(pooled["count"], 6);
+    assert!(number(&pooled["spearman_rho"], "rho").abs() <= 1.0);
+    let summary = std::fs::read_to_string(dir.join("summary.md")).expect("summary.md");
+    assert!(summary.contains("control tracking (poles -1, -2)") && summary.contains("Spearman"), "{summary}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// `value` without its timing fields: the keys `solve_seconds`, `wall_seconds`, `threads` and
 /// `command` at any depth, and the comparisons of `solve_seconds`.
 fn without_timing(value: &Value) -> Value {
@@ -352,6 +382,9 @@ fn bad_inputs_exit_2_without_panic_or_output() {
     // unknown truth protocol
     let args = ["experiment", "unicycle", "--truth", "sideways", "--paths", "1", "--out", &out_s];
     failure(&args, &["--truth", "sideways", "on_plan", "perturbed"]);
+    // unknown control protocol
+    let args = ["experiment", "unicycle", "--control", "closed", "--paths", "1", "--out", &out_s];
+    failure(&args, &["--control", "closed", "open_loop", "tracking"]);
     // no paths
     failure(&["experiment", "unicycle", "--paths", "0", "--out", &out_s], &["--paths"]);
     // a scenario with an unknown key

@@ -114,33 +114,15 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::AnyProblem;
     use crate::estimate::state_error;
-    use crate::estimate::{FilterSetup, execute, measurements, run_ekf};
+    use crate::estimate::test_paths::unicycle_example;
+    use crate::estimate::{FilterSetup, execute, measurements, run_filter};
     use crate::model::{PlanarQuadrotor, Unicycle};
-    use crate::problem::Problem;
-    use crate::scenario::Scenario;
     use crate::sensor::{NoiseCovariance, RangeSensor};
-    use crate::trajectory::Trajectory;
     use approx::assert_relative_eq;
     use nalgebra::DMatrix;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    /// The unicycle scenario and its feasible example path (`scenarios/unicycle-example-plan.json`).
-    fn unicycle_example() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
-        let scenario = Scenario::load("unicycle").expect("built-in scenario");
-        let Ok(AnyProblem::Unicycle(problem)) = AnyProblem::from_scenario(&scenario) else {
-            panic!("the unicycle scenario builds a unicycle problem")
-        };
-        let plan: serde_json::Value =
-            serde_json::from_str(include_str!("../../../../scenarios/unicycle-example-plan.json")).unwrap();
-        let path: Vec<[f64; 2]> = serde_json::from_value(plan["control_points"].clone()).unwrap();
-        let points: Vec<_> = path.iter().map(|p| SVector::from(*p)).collect();
-        let mut traj = Trajectory::new();
-        problem.sampler().sample(&problem.model, &points, &mut traj).expect("feasible path");
-        (problem, traj)
-    }
 
     /// `d Phi_dT / dq` by the chain rule through the RK4 stages with `A = df/dq`: a code path
     /// independent of the dual numbers pushed through the step.
@@ -191,7 +173,7 @@ mod tests {
         let info = &problem.info;
         let setup = FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior)
             .expect("SPD priors");
-        let ekf = run_ekf(&setup, &traj, &z, &truth[0]).expect("the filter runs");
+        let ekf = run_filter(EstimatorKind::Ekf, &setup, &traj, &z, &truth[0]).expect("the filter runs");
         let r_inv = problem.info.sensor.noise().covariance().to_matrix().try_inverse().expect("R is regular");
         let mut y = problem.info.prior;
         for i in 0..traj.horizon.steps {

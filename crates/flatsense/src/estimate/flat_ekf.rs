@@ -4,8 +4,10 @@
 //!
 //! - `flat_ekf` ([`FlatPropagation::Planned`], the letter's, literally): the linear Brunovsky
 //!   model driven by the *planned* flat input `v_plan = xi^(r)(t)`, mean and covariance by
-//!   `Phi = exp(A_b dT)`: `eta_hat <- eta_plan(t+dT) + Phi (eta_hat - eta_plan(t))`,
-//!   `P_eta <- Phi P_eta Phi^T`. Exact when the truth follows the plan: it relies on that.
+//!   `Phi = exp(A_b dT)`: `eta_hat <- eta_plan(t+dT) + Phi (eta_hat - eta_plan(t)) + o`,
+//!   `P_eta <- Phi P_eta Phi^T`, where `o` is the effect of a known flat input added to the
+//!   plan's (zero open-loop; a tracking law's correction, [`crate::estimate::TrackingLaw`]).
+//!   Exact when the truth follows the plan: it relies on that.
 //! - `flat_ekf_linearized` ([`FlatPropagation::Linearized`]): the mean by RK4 of
 //!   `eta' = A_b eta + B_b V(eta, u_e)` with `V(eta, u_e) = E(q_e) u_e + Gamma(q_e)` at
 //!   `q_e = F_eta^-1(eta)` and the applied extended input `u_e`, the covariance by the exact
@@ -61,6 +63,9 @@ pub struct FlatStep<'a, const K: usize, const NE: usize> {
     pub extended_inputs: [&'a SVector<f64, K>; 3],
     /// `eta_plan(t)`, `eta_plan(t + dT)`
     pub planned_eta: [SVector<f64, NE>; 2],
+    /// `o = int_0^dT exp(A_b (dT - s)) B_b w(s) ds` for the known flat input `w` applied on top
+    /// of the plan's (zero open-loop), added to `flat_ekf`'s mean
+    pub tracking_offset: SVector<f64, NE>,
     /// `dT`, s
     pub dt: f64,
 }
@@ -149,7 +154,7 @@ impl<const N: usize, const K: usize, const NE: usize> FlatEkf<N, K, NE> {
         let transition = match self.propagation {
             FlatPropagation::Planned => {
                 let [start, end] = &step.planned_eta;
-                self.eta_hat = end + phi * (self.eta_hat - start);
+                self.eta_hat = end + phi * (self.eta_hat - start) + step.tracking_offset;
                 phi
             }
             FlatPropagation::Applied => {

@@ -24,7 +24,7 @@ fn quadrotor_transition(dt: f64) -> SMatrix<f64, 8, 8> {
 
 /// A step with the constant extended input `ue` and the planned Brunovsky states `planned`.
 fn step<'a>(ue: &'a SVector<f64, 2>, planned: [SVector<f64, 8>; 2], dt: f64) -> FlatStep<'a, 2, 8> {
-    FlatStep { extended_inputs: [ue, ue, ue], planned_eta: planned, dt }
+    FlatStep { extended_inputs: [ue, ue, ue], planned_eta: planned, tracking_offset: SVector::zeros(), dt }
 }
 
 #[test]
@@ -165,7 +165,12 @@ fn the_flatness_singularity_is_an_error() {
     let mut filter = FlatEkf::<3, 2, 4>::new(&Unicycle, FlatPropagation::Linearized, &start, &p).unwrap();
     let nan = SVector::from([f64::NAN, 0.0]);
     let planned = [SVector::zeros(); 2];
-    let step = FlatStep { extended_inputs: [&nan, &nan, &nan], planned_eta: planned, dt: 0.1 };
+    let step = FlatStep {
+        extended_inputs: [&nan, &nan, &nan],
+        planned_eta: planned,
+        tracking_offset: SVector::zeros(),
+        dt: 0.1,
+    };
     assert_eq!(
         filter.predict(&Unicycle, &step),
         Err(EstimateError::NonFinite {

@@ -7,25 +7,33 @@
 //! - [`flat_ekf`]: the flat filters on the Brunovsky state (the letter's `flat_ekf`,
 //!   `flat_ekf_linearized`, `flat_ekf_applied`), the covariance of `q` by letter eq. (11);
 //! - `kalman`: the range innovation and the Joseph update the filters share;
-//! - [`TruthProtocol`]: where the truth and the estimate start.
+//! - [`filter`]: any estimator behind one predict/update interface, and the applied inputs;
+//! - [`tracking`]: the closed loop, a flat tracking law on the running estimate;
+//! - [`TruthProtocol`], [`ControlProtocol`]: where the truth and the estimate start, and how the
+//!   truth receives its inputs.
 //!
 //! This module holds what every filter shares: the [`Estimator`] trait, the filter names, the
 //! error type and the wrapped state error.
 
 pub mod ekf;
+pub mod filter;
 pub mod flat_ekf;
 mod kalman;
 mod protocol;
 pub mod run;
+#[cfg(test)]
+pub(crate) mod test_paths;
+pub mod tracking;
 pub mod ukf;
 
 pub use ekf::{Ekf, step_jacobian};
+pub use filter::{AppliedStep, Filter};
 pub use flat_ekf::{FlatEkf, FlatPropagation, FlatStep};
-pub use protocol::{TruthProtocol, UnknownProtocol};
+pub use protocol::{ControlProtocol, TruthProtocol, UnknownControl, UnknownProtocol};
 pub use run::{
-    FilterRun, FilterSetup, execute, execute_from, final_metrics, measurements, run_ekf, run_estimator, run_flat_ekf,
-    run_ukf,
+    FilterRun, FilterSetup, execute, execute_from, final_metrics, measure, measurements, run_estimator, run_filter,
 };
+pub use tracking::{Control, TrackingError, TrackingLaw, TrackingRun, run_tracking};
 pub use ukf::Ukf;
 
 use crate::linalg::{spd_inverse, wrap_angle};
@@ -150,6 +158,21 @@ pub enum EstimateError {
         /// the model's singularity margin at the estimate
         margin: f64,
     },
+    /// The tracking law's estimate reached the flatness singularity, where it has no input.
+    #[error(
+        "{filter}: the tracking law's estimate is on the flatness singularity at step {step} (margin {margin:.3e})"
+    )]
+    SingularControl {
+        /// the estimator driving the law
+        filter: EstimatorKind,
+        /// predictions done
+        step: usize,
+        /// the model's singularity margin at the controller's estimate
+        margin: f64,
+    },
+    /// A tracking law that does not fit the robot.
+    #[error("tracking law: {0}")]
+    Tracking(#[from] TrackingError),
     /// A covariance that must be inverted is not symmetric positive definite.
     #[error("{name} is not positive definite at step {step}")]
     NotPositiveDefinite {

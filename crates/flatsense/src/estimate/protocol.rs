@@ -1,4 +1,6 @@
-//! [`TruthProtocol`]: where the true robot starts relative to the plan and the estimate.
+//! The execution protocols: [`TruthProtocol`], where the true robot starts relative to the plan
+//! and the estimate, and [`ControlProtocol`], whether the plan's inputs are applied open-loop or
+//! through a tracking law on the estimate.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -49,6 +51,48 @@ impl FromStr for TruthProtocol {
     }
 }
 
+/// How the true robot receives its inputs (`[execution] control`, `--control`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlProtocol {
+    /// The letter's: the planned physical inputs, open-loop.
+    #[default]
+    OpenLoop,
+    /// The flat tracking law on the running estimate ([`crate::estimate::TrackingLaw`]).
+    Tracking,
+}
+
+impl ControlProtocol {
+    /// Both protocols.
+    pub const ALL: [ControlProtocol; 2] = [ControlProtocol::OpenLoop, ControlProtocol::Tracking];
+
+    /// The name in scenarios, on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ControlProtocol::OpenLoop => "open_loop",
+            ControlProtocol::Tracking => "tracking",
+        }
+    }
+}
+
+impl fmt::Display for ControlProtocol {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown control protocol name.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("unknown control protocol `{0}` (expected open_loop or tracking)")]
+pub struct UnknownControl(pub String);
+
+impl FromStr for ControlProtocol {
+    type Err = UnknownControl;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| UnknownControl(s.to_string()))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,5 +105,11 @@ mod tests {
         }
         assert_eq!("perturb".parse::<TruthProtocol>(), Err(UnknownProtocol("perturb".into())));
         assert_eq!(TruthProtocol::default(), TruthProtocol::OnPlan);
+        for protocol in ControlProtocol::ALL {
+            assert_eq!(protocol.name().parse::<ControlProtocol>(), Ok(protocol));
+            assert_eq!(protocol.to_string(), protocol.name());
+        }
+        assert_eq!("closed_loop".parse::<ControlProtocol>(), Err(UnknownControl("closed_loop".into())));
+        assert_eq!(ControlProtocol::default(), ControlProtocol::OpenLoop);
     }
 }

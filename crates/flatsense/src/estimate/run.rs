@@ -1,12 +1,11 @@
 //! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
 //! at `q0` and receives the planned physical inputs open-loop (no process noise), the sensor
-//! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator (the `ekf` or a flat filter) runs over
-//! them from `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator
-//! ([`crate::model::rk4_step`]).
+//! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator runs over them from
+//! `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator ([`crate::model::rk4_step`]).
+//! The closed loop, where the inputs come from a tracking law on the estimate, is
+//! [`crate::estimate::tracking`]'s.
 
-use super::ekf::Ekf;
-use super::flat_ekf::{FlatEkf, FlatPropagation, FlatStep};
-use super::ukf::Ukf;
+use super::filter::{AppliedStep, Filter};
 use super::{EstimateError, Estimator, EstimatorKind, state_error};
 use crate::linalg::spd_inverse;
 use crate::model::{FlatSystem, rk4_step};
@@ -71,15 +70,24 @@ where
     S: Sensor,
     R: Rng + ?Sized,
 {
-    let p = sensor.len();
-    truth
-        .iter()
-        .skip(1)
-        .map(|q| {
-            let noise = DVector::<f64>::from_fn(p, |_, _| rng.sample(StandardNormal));
-            sensor.measure(&model.pose_of_state(q)) + sensor.noise().correlate(&noise)
-        })
-        .collect()
+    truth.iter().skip(1).map(|q| measure(model, sensor, q, rng)).collect()
+}
+
+/// One noisy measurement `h(pose(q)) + w`, `w ~ N(0, R)`, drawing the sensor's `p` standard
+/// normals from `rng` (the draws of [`measurements`] for one sample).
+pub fn measure<M, S, R, const N: usize, const K: usize, const NE: usize>(
+    model: &M,
+    sensor: &S,
+    q: &SVector<f64, N>,
+    rng: &mut R,
+) -> DVector<f64>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+    R: Rng + ?Sized,
+{
+    let noise = DVector::<f64>::from_fn(sensor.len(), |_, _| rng.sample(StandardNormal));
+    sensor.measure(&model.pose_of_state(q)) + sensor.noise().correlate(&noise)
 }
 
 /// The outcome of one estimator run at `t_f` (DESIGN.md section 7 metrics).
@@ -134,7 +142,7 @@ where
 }
 
 /// Checks the lengths of the trajectory and the measurements against the horizon and the sensor.
-fn check_inputs<S: Sensor, const N: usize, const K: usize, const NE: usize>(
+pub(crate) fn check_inputs<S: Sensor, const N: usize, const K: usize, const NE: usize>(
     sensor: &S,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
@@ -183,92 +191,23 @@ impl<'a, M, S, const N: usize, const NE: usize> FilterSetup<'a, M, N, NE, S> {
     }
 }
 
-/// Runs the `ekf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
-/// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
-pub fn run_ekf<M, S, const N: usize, const K: usize, const NE: usize>(
+/// Runs the estimator `kind` over `t_1 .. t_N` from `q_hat0` ([`Filter::start`]): predict with
+/// the plan's inputs open-loop, update with `measurements[i]` at `t_{i+1}`.
+pub fn run_filter<M, S, const N: usize, const K: usize, const NE: usize>(
+    kind: EstimatorKind,
     setup: &FilterSetup<'_, M, N, NE, S>,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
     q_hat0: &SVector<f64, N>,
-) -> Result<Ekf<N>, EstimateError>
-where
-    M: FlatSystem<N, K, NE>,
-    S: Sensor,
-{
-    let ekf = Ekf::new(*q_hat0, setup.covariance);
-    run_on_state(setup, traj, measurements, ekf, |f, [u0, u_mid, u1], dt, z| {
-        f.predict(setup.model, u0, u_mid, u1, dt)?;
-        f.update(setup.model, setup.sensor, z)
-    })
-}
-
-/// Runs the `ukf` over `t_1 .. t_N` from `q_hat0` with covariance `P0 = setup.covariance`:
-/// predict with the planned physical inputs, update with `measurements[i]` at `t_{i+1}`.
-pub fn run_ukf<M, S, const N: usize, const K: usize, const NE: usize>(
-    setup: &FilterSetup<'_, M, N, NE, S>,
-    traj: &Trajectory<f64, N, K, NE>,
-    measurements: &[DVector<f64>],
-    q_hat0: &SVector<f64, N>,
-) -> Result<Ukf<N>, EstimateError>
-where
-    M: FlatSystem<N, K, NE>,
-    S: Sensor,
-{
-    let ukf = Ukf::new(*q_hat0, setup.covariance);
-    run_on_state(setup, traj, measurements, ukf, |f, [u0, u_mid, u1], dt, z| {
-        f.predict(setup.model, u0, u_mid, u1, dt)?;
-        f.update(setup.model, setup.sensor, z)
-    })
-}
-
-/// The loop of a filter on `q`: for each step, `step(filter, [u(t), u(t + dT/2), u(t + dT-)],
-/// dT, z(t + dT))` with the planned physical inputs.
-fn run_on_state<M, S, F, const N: usize, const K: usize, const NE: usize>(
-    setup: &FilterSetup<'_, M, N, NE, S>,
-    traj: &Trajectory<f64, N, K, NE>,
-    measurements: &[DVector<f64>],
-    mut filter: F,
-    mut step: impl FnMut(&mut F, [&SVector<f64, K>; 3], f64, &DVector<f64>) -> Result<(), EstimateError>,
-) -> Result<F, EstimateError>
-where
-    S: Sensor,
-{
-    check_inputs(setup.sensor, traj, measurements)?;
-    let (u, dt) = (&traj.input, traj.horizon.step);
-    for (i, z) in measurements.iter().enumerate() {
-        step(&mut filter, [&u[2 * i], &u[2 * i + 1], traj.input_left(2 * i + 2)], dt, z)?;
-    }
-    Ok(filter)
-}
-
-/// Runs a flat filter predicting by `propagation` over `t_1 .. t_N` from `q_hat0`, completed by
-/// the planned extended states at `t0` (`traj.extended_state[0][N..]`), with covariance
-/// `setup.extended_covariance`: predict with the planned Brunovsky states and the planned
-/// (applied) extended inputs, update with `measurements[i]` at `t_{i+1}`.
-pub fn run_flat_ekf<M, S, const N: usize, const K: usize, const NE: usize>(
-    setup: &FilterSetup<'_, M, N, NE, S>,
-    propagation: FlatPropagation,
-    traj: &Trajectory<f64, N, K, NE>,
-    measurements: &[DVector<f64>],
-    q_hat0: &SVector<f64, N>,
-) -> Result<FlatEkf<N, K, NE>, EstimateError>
+) -> Result<Filter<N, K, NE>, EstimateError>
 where
     M: FlatSystem<N, K, NE>,
     S: Sensor,
 {
     check_inputs(setup.sensor, traj, measurements)?;
-    let mut qe0 = traj.extended_state[0];
-    qe0.fixed_rows_mut::<N>(0).copy_from(q_hat0);
-    let mut filter = FlatEkf::new(setup.model, propagation, &qe0, &setup.extended_covariance)?;
-    let dt = traj.horizon.step;
+    let mut filter = Filter::start(kind, setup, traj, q_hat0)?;
     for (i, z) in measurements.iter().enumerate() {
-        let ue = &traj.extended_input;
-        let step = FlatStep {
-            extended_inputs: [&ue[2 * i], &ue[2 * i + 1], traj.extended_input_left(2 * i + 2)],
-            planned_eta: [traj.eta(2 * i), traj.eta(2 * i + 2)],
-            dt,
-        };
-        filter.predict(setup.model, &step)?;
+        filter.predict(setup.model, traj, i, &AppliedStep::planned(traj, i))?;
         filter.update(setup.model, setup.sensor, z)?;
     }
     Ok(filter)
@@ -293,12 +232,5 @@ where
     let Some(truth_final) = truth.get(steps).filter(|_| truth.len() == steps + 1) else {
         return Err(EstimateError::Dimension { what: "true states", expected: steps + 1, found: truth.len() });
     };
-    if let Some(propagation) = kind.flat_propagation() {
-        let filter = run_flat_ekf(setup, propagation, traj, measurements, q_hat0)?;
-        return final_metrics(setup.model, truth_final, &filter);
-    }
-    match kind {
-        EstimatorKind::Ukf => final_metrics(setup.model, truth_final, &run_ukf(setup, traj, measurements, q_hat0)?),
-        _ => final_metrics(setup.model, truth_final, &run_ekf(setup, traj, measurements, q_hat0)?),
-    }
+    final_metrics(setup.model, truth_final, &run_filter(kind, setup, traj, measurements, q_hat0)?)
 }

@@ -1,13 +1,17 @@
 //! The letter's Monte-Carlo experiment (Sec. IV, Fig. 1; DESIGN.md sections 7 and 9).
 //!
 //! For each path index `i`: a random feasible path (the `random` baseline and the initial guess),
-//! then one plan per requested method from that guess; every path is executed open-loop on the
-//! true system from `q0` and estimated `runs` times by each requested filter, with common random numbers
+//! then one plan per requested method from that guess; every path is executed on the true system
+//! (open-loop or through a tracking law, from `q0` or a perturbed start) and estimated `runs` times
+//! by each requested filter, with common random numbers
 //! across methods (the same initial-estimate and measurement-noise draws for every method of path
 //! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
 //! do not depend on the number of threads.
 
-use crate::estimate::{EstimatorKind, FilterSetup, TruthProtocol, execute, execute_from, measurements, run_estimator};
+use crate::estimate::{
+    Control, EstimatorKind, Filter, FilterSetup, TruthProtocol, execute, execute_from, final_metrics, measurements,
+    run_filter, run_tracking,
+};
 use crate::experiment::stats::{chi_square_quantile, median};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
@@ -87,6 +91,8 @@ pub struct ExperimentSettings {
     pub estimators: Vec<EstimatorKind>,
     /// where the truth and the estimate start
     pub truth: TruthProtocol,
+    /// how the truth receives its inputs
+    pub control: Control,
 }
 
 /// Metrics of one estimator on one path.
@@ -105,6 +111,12 @@ pub struct EstimatorMetrics {
     pub nees_final: f64,
     /// fraction of the runs whose NEES at `t_f` exceeds the 95 % quantile of `chi^2_n`
     pub nees_above_95: f64,
+    /// mean over the runs of the final tracking error `|p(t_f) - p_plan(t_f)|`, m
+    pub tracking_error_final: f64,
+    /// flat filters: `lambda_min` of the `q` block of the information `J_eta^-T P_eta^-1 J_eta^-1`
+    /// of the first run (the information with the extension states known, what the AS-FL
+    /// Gramian measures); `None` for the filters on `q`
+    pub lambda_min_info_known_extension: Option<f64>,
     /// runs whose filter failed (left out of the medians)
     pub failed_runs: usize,
 }
@@ -124,6 +136,8 @@ pub struct MethodResult {
     pub objective: f64,
     /// `lambda_min` of the exact (`as`) Gramian of the path
     pub lambda_min_gramian: f64,
+    /// `lambda_min` of the path's `as-fl` Gramian (letter eq. 21)
+    pub lambda_min_gramian_as_fl: f64,
     /// the path's constraints on a grid ten times finer than the solver's samples
     /// ([`Problem::check_between_samples`]; `Err` with the reason when it cannot be sampled)
     pub between_samples: Result<BetweenSamples, String>,
@@ -228,7 +242,7 @@ where
     let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let mut estimators = BTreeMap::new();
-    let mut lambda_min_gramian = f64::NAN;
+    let (mut lambda_min_gramian, mut lambda_min_gramian_as_fl) = (f64::NAN, f64::NAN);
     let sampled = problem
         .control_points(&control_points)
         .and_then(|p| problem.sampler().sample(&problem.model, &p, &mut traj).map_err(Into::into));
@@ -252,6 +266,13 @@ where
                     message.get_or_insert(e.to_string());
                 }
             }
+            let as_fl = problem.gramian(Method::AsFl, &traj).map_err(crate::Error::from);
+            match as_fl.and_then(|g| Ok(spectrum(&g, problem.mu)?)) {
+                Ok(s) => lambda_min_gramian_as_fl = s.lambda_min,
+                Err(e) => {
+                    message.get_or_insert(e.to_string());
+                }
+            }
             let truth = execute(&problem.model, &traj);
             for &kind in &settings.estimators {
                 let m = estimate_runs(problem, settings, index, kind, &traj, &truth, &mut message);
@@ -266,6 +287,7 @@ where
         solve_seconds,
         objective,
         lambda_min_gramian,
+        lambda_min_gramian_as_fl,
         between_samples,
         estimators,
         message,
@@ -274,9 +296,10 @@ where
 
 /// Runs estimator `kind` `settings.runs` times over the executed path (common random numbers:
 /// run `m` of path `index` draws the same start offset and noise for every method and
-/// estimator). `truth` is the plan executed from its start; under
-/// [`TruthProtocol::Perturbed`] each run executes it from `q0 + N(0, P0)` instead and the
-/// estimate starts at `q0`.
+/// estimator). `truth` is the plan executed open-loop from its start; under
+/// [`TruthProtocol::Perturbed`] each run starts the truth at `q0 + N(0, P0)` instead and the
+/// estimate at `q0`; under [`Control::Tracking`] each run's truth is driven by the law on its
+/// filter's estimate.
 fn estimate_runs<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
@@ -299,29 +322,42 @@ where
             return None;
         }
     };
-    let mut rms = Vec::with_capacity(settings.runs);
-    let mut nees = Vec::with_capacity(settings.runs);
+    let plan_end = problem.model.pose_of_state(&traj.state[traj.last()]);
+    let mut runs = Vec::with_capacity(settings.runs);
     let mut first = None;
     let mut failed = 0;
     for run in 0..settings.runs {
         let mut rng = run_rng(settings.seed, index, run);
         let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
         let drawn = problem.initial_state + l0 * xi;
-        let perturbed;
-        let (truth, q_hat0) = match settings.truth {
-            TruthProtocol::OnPlan => (truth, drawn),
-            TruthProtocol::Perturbed => {
-                perturbed = execute_from(&problem.model, traj, &drawn);
-                (perturbed.as_slice(), problem.initial_state)
-            }
+        let (truth_start, q_hat0) = match settings.truth {
+            TruthProtocol::OnPlan => (problem.initial_state, drawn),
+            TruthProtocol::Perturbed => (drawn, problem.initial_state),
         };
-        let z = measurements(&problem.model, &problem.info.sensor, truth, &mut rng);
-        let outcome = run_estimator(kind, &setup, traj, truth, &z, &q_hat0);
+        let executed = match &settings.control {
+            Control::OpenLoop => {
+                let truth = match settings.truth {
+                    TruthProtocol::OnPlan => truth.to_vec(),
+                    TruthProtocol::Perturbed => execute_from(&problem.model, traj, &truth_start),
+                };
+                let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
+                run_filter(kind, &setup, traj, &z, &q_hat0).map(|filter| (truth, filter))
+            }
+            Control::Tracking(law) => run_tracking(kind, &setup, traj, law, &truth_start, &q_hat0, &mut rng)
+                .map(|run| (run.truth, run.filter)),
+        };
+        let outcome = executed.and_then(|(truth, filter)| {
+            let truth_final = truth.last().copied().unwrap_or(truth_start);
+            let metrics = final_metrics(&problem.model, &truth_final, &filter)?;
+            let tracking = (problem.model.pose_of_state(&truth_final) - plan_end).fixed_rows::<2>(0).norm();
+            Ok((metrics, tracking, filter))
+        });
         match outcome {
-            Ok(r) if r.rms_final.is_finite() => {
-                rms.push(r.rms_final);
-                nees.push(r.nees_final);
-                first.get_or_insert(r);
+            Ok((r, tracking, filter)) if r.rms_final.is_finite() && tracking.is_finite() => {
+                runs.push((r.rms_final, r.nees_final, tracking));
+                if first.is_none() {
+                    first = Some((r, known_extension_information(&filter)));
+                }
             }
             Ok(_) => failed += 1,
             Err(e) => {
@@ -330,15 +366,28 @@ where
             }
         }
     }
-    let first = first?;
+    let (first, lambda_min_info_known_extension) = first?;
     let quantile = chi_square_quantile(N as f64, 0.95);
+    let count = runs.len() as f64;
+    let rms: Vec<f64> = runs.iter().map(|r| r.0).collect();
     Some(EstimatorMetrics {
         rms_final: first.rms_final,
         rms_final_median: median(&rms)?,
         rms_position_final: first.rms_position_final,
         lambda_min_info: first.lambda_min_info,
-        nees_final: nees.iter().sum::<f64>() / nees.len() as f64,
-        nees_above_95: nees.iter().filter(|&&v| v > quantile).count() as f64 / nees.len() as f64,
+        nees_final: runs.iter().map(|r| r.1).sum::<f64>() / count,
+        nees_above_95: runs.iter().filter(|r| r.1 > quantile).count() as f64 / count,
+        tracking_error_final: runs.iter().map(|r| r.2).sum::<f64>() / count,
+        lambda_min_info_known_extension,
         failed_runs: failed,
     })
+}
+
+/// For a flat filter, `lambda_min` of the `q` block of `(J_eta P_eta J_eta^T)^-1`.
+fn known_extension_information<const N: usize, const K: usize, const NE: usize>(
+    filter: &Filter<N, K, NE>,
+) -> Option<f64> {
+    let information = crate::linalg::spd_inverse(&filter.as_flat()?.extended_covariance())?;
+    let block = nalgebra::DMatrix::from_fn(N, N, |i, j| information[(i, j)]);
+    Some(nalgebra::SymmetricEigen::new(block).eigenvalues.min()).filter(|v| v.is_finite())
 }

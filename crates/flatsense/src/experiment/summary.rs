@@ -1,6 +1,7 @@
 //! Statistics of an experiment (letter Fig. 1): mean and standard deviation per method and metric,
 //! improvements in percent and Wilcoxon rank-sum p-values per pair of methods.
 
+use super::correlation::{GramianCorrelation, gramian_correlations};
 use super::monte_carlo::{MethodResult, PathMethod, PathResult};
 use super::stats::{MeanStd, improvement_percent, mean_std, rank_sum_p_value};
 use crate::estimate::EstimatorKind;
@@ -45,8 +46,15 @@ pub enum Metric {
     /// fraction of runs whose NEES at `t_f` exceeds the 95 % quantile of `chi^2_n` (0.05
     /// expected)
     NeesAbove95,
+    /// mean over the runs of the final tracking error `|p(t_f) - p_plan(t_f)|`, m
+    TrackingErrorFinal,
+    /// flat filters: `lambda_min` of the `q` block of the information with the extension
+    /// states known
+    LambdaMinInfoKnownExtension,
     /// `lambda_min` of the exact Gramian of the path
     LambdaMinGramian,
+    /// `lambda_min` of the path's `as-fl` Gramian
+    LambdaMinGramianAsFl,
     /// optimisation wall time, s
     SolveSeconds,
     /// objective evaluations (JSON key `iterations`, kept from when the count was misnamed;
@@ -56,14 +64,17 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in report order.
-    pub const ALL: [Metric; 9] = [
+    pub const ALL: [Metric; 12] = [
         Metric::RmsFinal,
         Metric::RmsFinalMedian,
         Metric::RmsPositionFinal,
         Metric::LambdaMinInfo,
         Metric::NeesFinal,
         Metric::NeesAbove95,
+        Metric::TrackingErrorFinal,
+        Metric::LambdaMinInfoKnownExtension,
         Metric::LambdaMinGramian,
+        Metric::LambdaMinGramianAsFl,
         Metric::SolveSeconds,
         Metric::Evaluations,
     ];
@@ -77,7 +88,10 @@ impl Metric {
             Metric::LambdaMinInfo => "lambda_min_info",
             Metric::NeesFinal => "nees_final",
             Metric::NeesAbove95 => "nees_above_95",
+            Metric::TrackingErrorFinal => "tracking_error_final",
+            Metric::LambdaMinInfoKnownExtension => "lambda_min_info_known_extension",
             Metric::LambdaMinGramian => "lambda_min_gramian",
+            Metric::LambdaMinGramianAsFl => "lambda_min_gramian_as_fl",
             Metric::SolveSeconds => "solve_seconds",
             Metric::Evaluations => "iterations",
         }
@@ -85,18 +99,35 @@ impl Metric {
 
     /// Whether a larger value is better (information) or worse (errors, time).
     pub fn higher_is_better(self) -> bool {
-        matches!(self, Metric::LambdaMinInfo | Metric::LambdaMinGramian)
+        matches!(
+            self,
+            Metric::LambdaMinInfo
+                | Metric::LambdaMinInfoKnownExtension
+                | Metric::LambdaMinGramian
+                | Metric::LambdaMinGramianAsFl
+        )
     }
 
     /// Whether the metric is read from an estimator.
     pub fn needs_estimator(self) -> bool {
-        !matches!(self, Metric::LambdaMinGramian | Metric::SolveSeconds | Metric::Evaluations)
+        !matches!(
+            self,
+            Metric::LambdaMinGramian | Metric::LambdaMinGramianAsFl | Metric::SolveSeconds | Metric::Evaluations
+        )
     }
 
     /// Whether methods are compared on it (improvement and p-value): not on the consistency
-    /// metrics, where neither higher nor lower is better.
+    /// metrics, where neither higher nor lower is better, nor on the descriptive ones added
+    /// beside the letter's (tracking error, the other informations and Gramian).
     pub fn compared(self) -> bool {
-        !matches!(self, Metric::NeesFinal | Metric::NeesAbove95)
+        !matches!(
+            self,
+            Metric::NeesFinal
+                | Metric::NeesAbove95
+                | Metric::TrackingErrorFinal
+                | Metric::LambdaMinInfoKnownExtension
+                | Metric::LambdaMinGramianAsFl
+        )
     }
 
     /// The metric's value for one method on one path (`None` when missing or not finite).
@@ -113,7 +144,10 @@ impl Metric {
             Metric::LambdaMinInfo => e()?.lambda_min_info,
             Metric::NeesFinal => e()?.nees_final,
             Metric::NeesAbove95 => e()?.nees_above_95,
+            Metric::TrackingErrorFinal => e()?.tracking_error_final,
+            Metric::LambdaMinInfoKnownExtension => e()?.lambda_min_info_known_extension?,
             Metric::LambdaMinGramian => r.lambda_min_gramian,
+            Metric::LambdaMinGramianAsFl => r.lambda_min_gramian_as_fl,
             Metric::SolveSeconds => r.solve_seconds,
             Metric::Evaluations => r.evaluations as f64,
         };
@@ -153,6 +187,8 @@ pub struct Summary {
     /// per method, the paths that violate a constraint between the solver's samples
     /// ([`crate::problem::Problem::check_between_samples`])
     pub infeasible_between_samples: BTreeMap<PathMethod, usize>,
+    /// which Gramian predicts the information the filters achieve
+    pub correlations: Vec<GramianCorrelation>,
 }
 
 /// The key of a metric in [`Summary::methods`]: `rms_final` (read with `ekf`, or a path metric),
@@ -160,7 +196,8 @@ pub struct Summary {
 /// (`ekf.nees_final`).
 pub fn summary_key(metric: Metric, reading: Reading) -> String {
     match reading {
-        Reading::With(EstimatorKind::Ekf) | Reading::Path if metric.compared() => metric.name().to_string(),
+        Reading::Path => metric.name().to_string(),
+        Reading::With(EstimatorKind::Ekf) if metric.compared() => metric.name().to_string(),
         r => format!("{}.{}", r.name(), metric.name()),
     }
 }
@@ -250,5 +287,6 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod], estimators: &[E
             }
         }
     }
+    summary.correlations = gramian_correlations(results, methods, estimators);
     summary
 }

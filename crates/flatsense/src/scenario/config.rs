@@ -1,7 +1,7 @@
 //! The scenario schema: one serde struct per TOML table, with the defaults of the optional tables.
 
 use super::RobotConfig;
-use crate::estimate::{EstimatorKind, TruthProtocol};
+use crate::estimate::{ControlProtocol, EstimatorKind, TruthProtocol};
 use crate::sensor::NoiseCovariance;
 use std::collections::BTreeMap;
 
@@ -64,11 +64,17 @@ pub struct Scenario {
 }
 
 /// How the experiment executes its plans (`[execution]`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExecutionConfig {
     /// Where the truth and the estimate start: `on_plan` (the letter's, default) or `perturbed`.
     pub truth: TruthProtocol,
+    /// How the truth receives its inputs: `open_loop` (the letter's, default) or `tracking`.
+    pub control: ControlProtocol,
+    /// The tracking law's closed-loop poles, 1/s: one per derivative of a flat output (`r`),
+    /// each strictly negative (default: the first `ceil(r / 2)` at -1, the others at -2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poles: Option<Vec<f64>>,
 }
 
 impl ExecutionConfig {

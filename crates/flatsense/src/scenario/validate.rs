@@ -5,6 +5,7 @@ use super::checks::{
     Check, at_least_one, check_covariance, distance, finite, finite_all, finite_covariance, invalid, point, positive,
 };
 use super::{ESTIMATOR_NAMES, MAX_MARKERS, METHOD_NAMES, RobotConfig, Scenario, ScenarioError};
+use crate::estimate::{Control, ControlProtocol, TrackingLaw};
 use crate::timing::TimingLaw;
 use std::f64::consts::FRAC_PI_2;
 
@@ -30,7 +31,8 @@ impl Scenario {
         if let TimingLaw::ConstantSpeed { speed } = self.timing {
             self.check_speed_in_bounds(speed)?;
         }
-        self.check_experiment()
+        self.check_experiment()?;
+        self.check_execution()
     }
 
     /// No NaN or infinity in the robot, the sensor or the covariance tables.
@@ -170,6 +172,50 @@ impl Scenario {
             Some(estimators) => check_names("experiment.estimators", estimators, &ESTIMATOR_NAMES, "estimator"),
             None => Ok(()),
         }
+    }
+}
+
+impl Scenario {
+    /// The tracking law's poles: one per derivative of a flat output, each finite and negative.
+    fn check_execution(&self) -> Check {
+        let Some(poles) = &self.execution.poles else { return Ok(()) };
+        let degree = self.robot.relative_degree();
+        if poles.len() != degree {
+            let message = format!(
+                "has {} poles; the {} has relative degree {degree}, so it needs {degree} (one per derivative of a flat output)",
+                poles.len(),
+                self.robot.declaration().name
+            );
+            return Err(invalid("execution.poles", message));
+        }
+        for (i, &pole) in poles.iter().enumerate() {
+            let field = format!("execution.poles[{i}]");
+            finite(&field, pole)?;
+            if pole >= 0.0 {
+                return Err(invalid(
+                    field,
+                    format!("= {pole} is not strictly negative (the tracking error would not decay)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// How the experiment's truth receives its inputs: open-loop, or the tracking law with the
+    /// scenario's poles (default [`TrackingLaw::default_poles`]). The poles were checked by
+    /// [`Scenario::validate`].
+    pub fn control(&self) -> Result<Control, ScenarioError> {
+        self.control_as(self.execution.control)
+    }
+
+    /// [`Scenario::control`] with the protocol `protocol` instead of the scenario's.
+    pub fn control_as(&self, protocol: ControlProtocol) -> Result<Control, ScenarioError> {
+        if protocol == ControlProtocol::OpenLoop {
+            return Ok(Control::OpenLoop);
+        }
+        let poles =
+            self.execution.poles.clone().unwrap_or_else(|| TrackingLaw::default_poles(self.robot.relative_degree()));
+        TrackingLaw::from_poles(&poles).map(Control::Tracking).map_err(|e| invalid("execution.poles", e.to_string()))
     }
 }
 

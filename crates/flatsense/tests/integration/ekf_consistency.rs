@@ -54,9 +54,9 @@ use rand_distr::StandardNormal;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// Monte Carlo runs per NEES average.
-const RUNS: usize = 200;
+pub(crate) const RUNS: usize = 200;
 /// Factor on `P0` and `R` that puts the filters in the regime where their linearisations hold.
-const LINEAR_REGIME: f64 = 0.01;
+pub(crate) const LINEAR_REGIME: f64 = 0.01;
 
 fn vectors(path: &[[f64; 2]]) -> Vec<SVector<f64, 2>> {
     path.iter().map(|p| SVector::from(*p)).collect()
@@ -87,13 +87,13 @@ fn feasible_problem(name: &str, path: &[[f64; 2]]) -> AnyProblem {
     problem
 }
 
-fn unicycle() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
+pub(crate) fn unicycle() -> (Problem<Unicycle, 3, 2, 4>, Trajectory<f64, 3, 2, 4>) {
     let AnyProblem::Unicycle(problem) = feasible_problem("unicycle", &UNICYCLE_PATH) else { panic!("unicycle") };
     let traj = sample_with(&problem, problem.spline.clone(), &vectors(&UNICYCLE_PATH), problem.horizon.step);
     (problem, traj)
 }
 
-fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) {
+pub(crate) fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) {
     let AnyProblem::PlanarQuadrotor(problem) = feasible_problem("quadrotor", &QUADROTOR_GENTLE_PATH) else {
         panic!("quadrotor")
     };
@@ -102,7 +102,10 @@ fn quadrotor() -> (Problem<PlanarQuadrotor, 6, 2, 8>, Trajectory<f64, 6, 2, 8>) 
 }
 
 /// Scales `P0`, the extended prior variances and `R` by `factor`.
-fn scale_noise<M, const N: usize, const K: usize, const NE: usize>(problem: &mut Problem<M, N, K, NE>, factor: f64) {
+pub(crate) fn scale_noise<M, const N: usize, const K: usize, const NE: usize>(
+    problem: &mut Problem<M, N, K, NE>,
+    factor: f64,
+) {
     problem.info.prior /= factor;
     problem.info.extended_prior /= factor;
     let r = problem.info.sensor.noise().covariance().to_matrix() * factor;
@@ -160,7 +163,7 @@ fn average_nees<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
 }
 
 /// Two-sided 99% interval of the average NEES of a consistent filter: `chi^2(n M)` quantiles / M.
-fn chi_square_interval(n: usize) -> (f64, f64) {
+pub(crate) fn chi_square_interval(n: usize) -> (f64, f64) {
     let chi = ChiSquared::new((n * RUNS) as f64).expect("positive degrees of freedom");
     (chi.inverse_cdf(0.005) / RUNS as f64, chi.inverse_cdf(0.995) / RUNS as f64)
 }

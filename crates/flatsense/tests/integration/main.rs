@@ -4,6 +4,7 @@
 mod common;
 
 mod adjoint_gradients;
+mod closed_loop;
 mod constraint_rows;
 mod ekf_consistency;
 mod flat_roundtrip;

@@ -5,7 +5,7 @@
 //! p-values, and a missing value left out and counted.
 
 use crate::common::unicycle_problem;
-use flatsense::estimate::{EstimatorKind, TruthProtocol};
+use flatsense::estimate::{Control, EstimatorKind, TrackingLaw, TruthProtocol};
 use flatsense::experiment::run_path;
 use flatsense::experiment::{
     EstimatorMetrics, ExperimentSettings, MethodResult, Metric, PathMethod, PathResult, Reading, Summary, summarize,
@@ -31,6 +31,17 @@ fn settings(seed: u64) -> ExperimentSettings {
         methods: vec![RANDOM, AS, AS_FL],
         estimators: LETTER.to_vec(),
         truth: TruthProtocol::OnPlan,
+        control: Control::OpenLoop,
+    }
+}
+
+/// [`settings`] with a perturbed truth tracked in closed loop by every estimator.
+fn closed_loop_settings(seed: u64) -> ExperimentSettings {
+    ExperimentSettings {
+        estimators: EstimatorKind::ALL.to_vec(),
+        truth: TruthProtocol::Perturbed,
+        control: Control::Tracking(TrackingLaw::from_poles(&[-1.0, -2.0]).expect("stable poles")),
+        ..settings(seed)
     }
 }
 
@@ -46,22 +57,21 @@ fn canonical(results: &[PathResult]) -> String {
     format!("{results:#?}")
 }
 
-fn run_sequential(seed: u64) -> Vec<PathResult> {
+fn run_sequential(s: &ExperimentSettings) -> Vec<PathResult> {
     let problem = unicycle_problem();
-    let s = settings(seed);
-    (0..s.paths).map(|i| run_path(&problem, &s, i)).collect()
+    (0..s.paths).map(|i| run_path(&problem, s, i)).collect()
 }
 
-fn run_in_pool(seed: u64, threads: usize) -> Vec<PathResult> {
+fn run_in_pool(s: &ExperimentSettings, threads: usize) -> Vec<PathResult> {
     let problem = unicycle_problem();
-    let s = settings(seed);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
-    pool.install(|| (0..s.paths).into_par_iter().map(|i| run_path(&problem, &s, i)).collect())
+    pool.install(|| (0..s.paths).into_par_iter().map(|i| run_path(&problem, s, i)).collect())
 }
 
 #[test]
 fn the_same_seed_gives_the_same_results_whatever_the_threads() {
-    let first = run_sequential(5);
+    let s = settings(5);
+    let first = run_sequential(&s);
     // the results are complete: every requested method, solved, estimated
     assert_eq!(first.len(), 3);
     for p in &first {
@@ -76,9 +86,23 @@ fn the_same_seed_gives_the_same_results_whatever_the_threads() {
         }
     }
     let reference = canonical(&first);
-    assert_eq!(canonical(&run_sequential(5)), reference, "a second sequential run differs");
-    assert_eq!(canonical(&run_in_pool(5, 1)), reference, "one thread differs from the sequential run");
-    assert_eq!(canonical(&run_in_pool(5, 2)), reference, "two threads differ from one");
+    assert_eq!(canonical(&run_sequential(&s)), reference, "a second sequential run differs");
+    assert_eq!(canonical(&run_in_pool(&s, 1)), reference, "one thread differs from the sequential run");
+    assert_eq!(canonical(&run_in_pool(&s, 2)), reference, "two threads differ from one");
+}
+
+#[test]
+fn closed_loop_runs_are_the_same_whatever_the_threads() {
+    let s = closed_loop_settings(5);
+    let first = run_sequential(&s);
+    for p in &first {
+        for r in p.methods.values() {
+            let tracked = r.estimators.values().flatten().filter(|m| m.tracking_error_final.is_finite()).count();
+            assert!(tracked >= 4, "path {}: {tracked} estimators tracked the plan: {:?}", p.index, r.message);
+        }
+    }
+    let reference = canonical(&first);
+    assert_eq!(canonical(&run_in_pool(&s, 2)), reference, "two threads differ from one");
 }
 
 #[test]
@@ -91,6 +115,7 @@ fn another_seed_changes_the_random_paths() {
         methods: vec![RANDOM],
         estimators: LETTER.to_vec(),
         truth: TruthProtocol::OnPlan,
+        control: Control::OpenLoop,
     };
     let path = |seed, i| run_path(&problem, &random_only(seed), i).methods[&RANDOM].control_points.clone();
     for i in 0..3 {
@@ -112,6 +137,8 @@ fn metrics(rms: f64, lambda_min_info: f64) -> Option<EstimatorMetrics> {
         lambda_min_info,
         nees_final: 3.0,
         nees_above_95: 0.05,
+        tracking_error_final: 0.0,
+        lambda_min_info_known_extension: None,
         failed_runs: 0,
     })
 }
@@ -130,6 +157,7 @@ fn result(
         solve_seconds,
         objective: 1.0,
         lambda_min_gramian,
+        lambda_min_gramian_as_fl: lambda_min_gramian,
         between_samples: Ok(BetweenSamples { max_violation: 0.0, worst_constraint: String::new() }),
         estimators: BTreeMap::from([(EstimatorKind::Ekf, ekf), (EstimatorKind::FlatEkf, flat_ekf)]),
         message: None,

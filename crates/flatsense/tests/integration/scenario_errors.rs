@@ -342,7 +342,17 @@ fn every_other_invalid_value_names_its_field_and_value() {
             "experiment.methods[2] = \"as\" repeats experiment.methods[0]",
         ),
         on_unicycle("execution.truth", "sideways", "unknown variant `sideways`, expected `on_plan` or `perturbed`"),
-        on_unicycle("execution.control", "tracking", "unknown field `control`"),
+        on_unicycle("execution.control", "closed", "unknown variant `closed`, expected `open_loop` or `tracking`"),
+        on_unicycle("execution.poles", floats(&[-1.0, 0.0]), "execution.poles[1] = 0 is not strictly negative"),
+        on_unicycle("execution.poles", floats(&[-1.0, 2.5]), "execution.poles[1] = 2.5 is not strictly negative"),
+        on_unicycle(
+            "execution.poles",
+            floats(&[-1.0, -1.0, -2.0, -2.0]),
+            "execution.poles has 4 poles; the unicycle has relative degree 2, so it needs 2",
+        ),
+        on_quadrotor("execution.poles", floats(&[-1.0, -2.0]), "the planar_quadrotor has relative degree 4"),
+        on_unicycle("execution.poles", Value::Array(Vec::new()), "execution.poles has 0 poles"),
+        on_unicycle("execution.speed", 1.0, "unknown field `speed`"),
         on_unicycle("experiment.estimators", Value::Array(Vec::new()), "experiment.estimators is empty"),
         on_unicycle(
             "experiment.estimators",

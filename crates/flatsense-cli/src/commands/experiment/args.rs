@@ -2,7 +2,7 @@
 //! bounded before anything is allocated.
 
 use anyhow::{Context, Result, bail};
-use flatsense::estimate::{EstimatorKind, TruthProtocol};
+use flatsense::estimate::{ControlProtocol, EstimatorKind, TruthProtocol};
 use flatsense::experiment::{ExperimentSettings, PathMethod};
 use flatsense::scenario::{Scenario, check_experiment_size};
 use std::path::PathBuf;
@@ -36,6 +36,11 @@ pub struct Args {
     /// scenario's execution.truth, on_plan)
     #[arg(long)]
     pub truth: Option<String>,
+    /// how the truth receives its inputs: open_loop (the letter's) or tracking (the flat tracking
+    /// law on each run's estimate, poles from execution.poles) (default: the scenario's
+    /// execution.control, open_loop)
+    #[arg(long)]
+    pub control: Option<String>,
     /// worker threads (default: all cores, at most 1024); results do not depend on it
     #[arg(long)]
     pub threads: Option<usize>,
@@ -59,6 +64,10 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
         Some(name) => name.parse::<TruthProtocol>().map_err(|e| anyhow::anyhow!("--truth: {e}"))?,
         None => s.execution.truth,
     };
+    let control = match &args.control {
+        Some(name) => s.control_as(name.parse::<ControlProtocol>().map_err(|e| anyhow::anyhow!("--control: {e}"))?)?,
+        None => s.control()?,
+    };
     let paths = args.paths.unwrap_or_else(|| s.paths());
     let runs = args.runs.unwrap_or(s.experiment.runs);
     if paths == 0 {
@@ -71,7 +80,8 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let field_paths = if args.paths.is_some() { "--paths" } else { "experiment.paths" };
     let field_runs = if args.runs.is_some() { "--runs" } else { "experiment.runs" };
     check_experiment_size(paths, runs, field_paths, field_runs)?;
-    Ok(ExperimentSettings { paths, runs, seed: args.seed.unwrap_or(s.experiment.seed), methods, estimators, truth })
+    let seed = args.seed.unwrap_or(s.experiment.seed);
+    Ok(ExperimentSettings { paths, runs, seed, methods, estimators, truth, control })
 }
 
 /// The entries of a comma-separated list `flag` of `what`s, each one of `known`, none repeated.

@@ -35,6 +35,8 @@ pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: 
         "methods": settings.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "estimators": settings.estimators.iter().map(|k| k.name()).collect::<Vec<_>>(),
         "truth": settings.truth.name(),
+        "control": settings.control.protocol().name(),
+        "poles": super::record::poles(&settings.control),
     })
 }
 

@@ -3,7 +3,7 @@
 
 use crate::commands::plan::between_samples_json;
 use flatsense::AnyProblem;
-use flatsense::estimate::EstimatorKind;
+use flatsense::estimate::{Control, EstimatorKind};
 use flatsense::experiment::{ExperimentSettings, MethodResult, Metric, PathResult, Summary};
 use flatsense::scenario::Scenario;
 use serde_json::{Value, json};
@@ -41,6 +41,8 @@ fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
             "lambda_min_info": m.lambda_min_info,
             "nees_final": m.nees_final,
             "nees_above_95": m.nees_above_95,
+            "tracking_error_final": m.tracking_error_final,
+            "lambda_min_info_known_extension": m.lambda_min_info_known_extension,
             "failed_runs": m.failed_runs,
         }),
         None => Value::Null,
@@ -56,6 +58,7 @@ fn method_json(r: &MethodResult, estimators: &[EstimatorKind]) -> Value {
         "solve_seconds": r.solve_seconds,
         "objective": r.objective,
         "lambda_min_gramian": r.lambda_min_gramian,
+        "lambda_min_gramian_as_fl": r.lambda_min_gramian_as_fl,
         "message": r.message,
     });
     between_samples_json(&mut v, &r.between_samples);
@@ -91,6 +94,20 @@ fn summary_json(summary: &Summary) -> (Value, Value) {
     (Value::Object(methods), Value::Array(comparisons))
 }
 
+fn correlations_json(summary: &Summary) -> Value {
+    summary
+        .correlations
+        .iter()
+        .map(|c| {
+            json!({
+                "paths": c.paths.map_or("all", |m| m.name()), "gramian": c.gramian.name(),
+                "estimator": c.estimator.name(), "information": c.information.name(),
+                "spearman_rho": c.rho, "count": c.count,
+            })
+        })
+        .collect()
+}
+
 /// The command line as typed.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
@@ -123,6 +140,8 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "scenario_toml": run.scenario_toml,
         "seed": run.settings.seed,
         "truth": run.settings.truth.name(),
+        "control": run.settings.control.protocol().name(),
+        "poles": poles(&run.settings.control),
         "run": run.identity,
         "command": command_line(),
         "threads": run.threads,
@@ -138,5 +157,14 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "paths": paths,
         "summary": summary_value,
         "comparisons": comparisons,
+        "correlations": correlations_json(summary),
     })
+}
+
+/// The tracking law's poles, `null` open-loop.
+pub fn poles(control: &Control) -> Value {
+    match control {
+        Control::OpenLoop => Value::Null,
+        Control::Tracking(law) => json!(law.poles()),
+    }
 }

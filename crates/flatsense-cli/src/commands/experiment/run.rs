@@ -6,13 +6,13 @@ use super::args::{settings, threads};
 use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
 use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
 use super::record::{Run, command_line, cores, results_json};
-use super::tables::{Cells, consistency_table, fig1_table, pairwise_table, panels};
+use super::tables::{Cells, consistency_table, correlation_table, fig1_table, pairwise_table, panels};
 use crate::commands::load;
 use crate::figures::{PathSet, fig1, paths_figure};
 use crate::output::{self, OutputFolder};
 use crate::report::{Table, html_report, markdown_table};
 use anyhow::{Context, Result};
-use flatsense::estimate::EstimatorKind;
+use flatsense::estimate::{Control, EstimatorKind};
 use flatsense::experiment::{PathResult, Reading, summarize};
 use flatsense::problem::FINE_REFINEMENT;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -85,6 +85,17 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
+/// `open_loop`, or `tracking (poles -1, -2)`.
+fn control_label(control: &Control) -> String {
+    match control {
+        Control::OpenLoop => control.protocol().name().to_string(),
+        Control::Tracking(law) => {
+            let poles: Vec<String> = law.poles().iter().map(|p| format!("{p}")).collect();
+            format!("{} (poles {})", control.protocol(), poles.join(", "))
+        }
+    }
+}
+
 /// Writes every file of the run into `dir` (the temporary folder).
 fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let (s, settings, summary) = (run.scenario, run.settings, run.summary);
@@ -95,6 +106,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let n = s.robot.state_dim();
     let consistency = consistency_table(summary, &settings.methods, &settings.estimators, n, settings.runs);
     let pairwise = pairwise_table(summary, Reading::Letter);
+    let correlation = correlation_table(summary, &settings.methods, &settings.estimators);
     let failed = format!(
         "Paths without a random feasible path: {}. Paths left out per method (no complete estimate): {}.",
         summary.failed_paths.len(),
@@ -110,10 +122,11 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
             .join(", ")
     );
     let md = format!(
-        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, truth {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
+        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, truth {}, control {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
          ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
          {}\
-         ## Consistency: NEES at t_f (n = {n} for a consistent filter)\n\n{}\n\
+         ## Consistency: NEES at t_f (n = {n} for a consistent filter), and tracking\n\n{}\n\
+         ## Which Gramian predicts the information: Spearman's rho of lambda_min(Gramian) against the filter's lambda_min(P^-1(t_f)) over the paths (first run)\n\n{}\n\
          ## Pairwise comparisons (letter pairing; p < 1e-4 shown as 0)\n\n{}\n",
         s.name,
         command_line(),
@@ -121,6 +134,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
         settings.runs,
         settings.seed,
         settings.truth,
+        control_label(&settings.control),
         run.threads,
         cores(),
         run.wall,
@@ -133,6 +147,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
             ))
             .collect::<String>(),
         markdown_table(&consistency.0, &consistency.1),
+        markdown_table(&correlation.0, &correlation.1),
         markdown_table(&pairwise.0, &pairwise.1),
     );
     let fig1 = fig1(&panels(summary, &settings.methods))?;
@@ -150,7 +165,8 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     paths.write("--out", &dir.join("paths.svg"), &dir.join("paths.png"))?;
     let mut tables: Vec<Table> = vec![("Fig. 1 table, the letter's pairing".into(), letter.0, letter.1)];
     tables.extend(same.into_iter().map(|(k, t)| (format!("Every path estimated with {k}"), t.0, t.1)));
-    tables.push(("Consistency: NEES at t_f".into(), consistency.0, consistency.1));
+    tables.push(("Consistency: NEES at t_f, and tracking".into(), consistency.0, consistency.1));
+    tables.push(("Which Gramian predicts the information (Spearman's rho)".into(), correlation.0, correlation.1));
     tables.push(("Pairwise comparisons (letter pairing)".into(), pairwise.0, pairwise.1));
     let svgs = vec![
         ("Fig. 1: RMS of the final error, information, optimisation time".to_string(), fig1.svg),

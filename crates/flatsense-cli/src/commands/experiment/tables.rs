@@ -1,10 +1,12 @@
 //! The tables and the Fig. 1 panels of an experiment, from its summary: the letter's pairing,
-//! every path with the same estimator, the estimators' consistency, and the pairwise comparisons.
+//! every path with the same estimator, the estimators' consistency and tracking, which Gramian
+//! predicts their information, and the pairwise comparisons.
 
 use crate::figures::{Bar, Panel};
 use flatsense::estimate::EstimatorKind;
+use flatsense::experiment::correlation::CORRELATED_GRAMIANS;
 use flatsense::experiment::stats::{display_p_value, nees_band};
-use flatsense::experiment::{Metric, PathMethod, Reading, Summary, summary_key};
+use flatsense::experiment::{GramianCorrelation, Information, Metric, PathMethod, Reading, Summary, summary_key};
 
 /// A table: header cells and rows of cells.
 pub type Cells = (Vec<String>, Vec<Vec<String>>);
@@ -106,16 +108,21 @@ pub fn consistency_table(
     runs: usize,
 ) -> Cells {
     let header: Vec<String> =
-        ["method", "estimator", "NEES(t_f)", "95 % band", "inside", "runs above χ²(0.95)"].map(String::from).to_vec();
+        ["method", "estimator", "NEES(t_f)", "95 % band", "inside", "runs above χ²(0.95)", "|p(t_f) - p_plan(t_f)|, m"]
+            .map(String::from)
+            .to_vec();
     let mut rows = Vec::new();
     for &m in methods {
         for &k in estimators {
             let reading = Reading::With(k);
             let entry = |metric| summary.methods.get(&m).and_then(|t| t.get(&summary_key(metric, reading)));
             let (Some(nees), above) = (entry(Metric::NeesFinal), entry(Metric::NeesAbove95)) else {
-                rows.push(vec![m.name().into(), k.name().into(), "n/a".into(), "".into(), "".into(), "".into()]);
+                let mut row = vec![m.name().into(), k.name().into(), "n/a".into()];
+                row.resize(header.len(), String::new());
+                rows.push(row);
                 continue;
             };
+            let tracking = entry(Metric::TrackingErrorFinal);
             let (lo, hi) = nees_band(n, nees.count * runs);
             let inside = if nees.mean >= lo && nees.mean <= hi { "yes" } else { "no" };
             rows.push(vec![
@@ -125,7 +132,46 @@ pub fn consistency_table(
                 format!("[{lo:.3}, {hi:.3}]"),
                 inside.into(),
                 above.map_or("n/a".into(), |a| format!("{:.1} %", 100.0 * a.mean)),
+                tracking.map_or("n/a".into(), |t| format!("{:.4} ± {:.4}", t.mean, t.std)),
             ]);
+        }
+    }
+    (header, rows)
+}
+
+/// Which Gramian predicts the information the filters achieve: Spearman's rho (and the number of
+/// paths) between the `lambda_min` of each planned Gramian and each filter's
+/// `lambda_min(P^-1(t_f))`, per set of paths and pooled; for the flat filters also with their
+/// information with the extension states known.
+pub fn correlation_table(summary: &Summary, methods: &[PathMethod], estimators: &[EstimatorKind]) -> Cells {
+    let mut columns: Vec<(EstimatorKind, Information)> = Vec::new();
+    for &k in estimators {
+        columns.push((k, Information::Filter));
+        if k.flat_propagation().is_some() {
+            columns.push((k, Information::KnownExtension));
+        }
+    }
+    let mut header: Vec<String> = vec!["paths".into(), "Gramian".into()];
+    header.extend(columns.iter().map(|(k, i)| match i {
+        Information::Filter => format!("`{k}`"),
+        Information::KnownExtension => format!("`{k}`, extension known"),
+    }));
+    let sets = methods.iter().map(|&m| Some(m)).chain([None]);
+    let mut rows = Vec::new();
+    for paths in sets {
+        for gramian in CORRELATED_GRAMIANS {
+            let mut row = vec![paths.map_or("all", |m| m.name()).to_string(), gramian.name().to_string()];
+            for &(k, information) in &columns {
+                let found = summary.correlations.iter().find(|c| {
+                    c.paths == paths && c.gramian == gramian && c.estimator == k && c.information == information
+                });
+                row.push(match found {
+                    Some(GramianCorrelation { rho: Some(rho), count, .. }) => format!("{rho:+.3} ({count})"),
+                    Some(c) => format!("n/a ({})", c.count),
+                    None => "n/a".into(),
+                });
+            }
+            rows.push(row);
         }
     }
     (header, rows)
