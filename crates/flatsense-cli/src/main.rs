@@ -62,6 +62,9 @@ enum Command {
     },
     /// Run the letter's Monte-Carlo experiment (Fig. 1).
     Experiment(commands::experiment::Args),
+    /// Receding-horizon replanning from the running estimate, in closed loop, against the offline
+    /// plan on the same noise: online.json, online.svg/png, information.svg/png
+    Online(commands::online::Args),
     /// Show or check scenarios.
     Scenario {
         #[command(subcommand)]
@@ -101,6 +104,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             svg.as_deref(),
         ),
         Command::Experiment(args) => commands::experiment::run(args),
+        Command::Online(args) => commands::online::run(args),
         Command::Scenario { action } => match action {
             ScenarioAction::Show { scenario } => commands::scenario::show(&scenario),
             ScenarioAction::Check { scenario } => commands::scenario::check(&scenario),

@@ -5,6 +5,7 @@ use crate::error::Error;
 use crate::experiment::{ExperimentSettings, PathResult, run_path};
 use crate::gramian::Method;
 use crate::model::{Car, PlanarQuadrotor, Unicycle};
+use crate::online::{OnlineRun, OnlineSettings};
 use crate::plan::{InitialGuess, PlanOutcome};
 use crate::problem::{Evaluation, Problem};
 use crate::scenario::{RobotConfig, Scenario};
@@ -62,5 +63,21 @@ impl AnyProblem {
     /// Runs path `index` of the Monte-Carlo experiment (see [`crate::experiment::run_path`]).
     pub fn experiment_path(&self, settings: &ExperimentSettings, index: usize) -> PathResult {
         with_problem!(self, |p| run_path(p, settings, index))
+    }
+
+    /// Runs the plan with control points `offline` online and offline (see
+    /// [`crate::online::run_online`]).
+    pub fn online(&self, settings: &OnlineSettings, offline: &[Vec<f64>]) -> Result<OnlineRun, Error> {
+        with_problem!(self, |p| crate::online::run_online(p, settings, &p.control_points(offline)?))
+    }
+
+    /// The number of control points of the spline.
+    pub fn control_point_count(&self) -> usize {
+        with_problem!(self, |p| p.spline.count())
+    }
+
+    /// The number of steps `N` of the horizon.
+    pub fn steps(&self) -> usize {
+        with_problem!(self, |p| p.horizon.steps)
     }
 }

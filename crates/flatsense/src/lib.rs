@@ -52,6 +52,7 @@ pub mod horizon;
 pub mod linalg;
 pub mod model;
 pub mod objective;
+pub mod online;
 pub mod plan;
 pub mod problem;
 pub mod real;

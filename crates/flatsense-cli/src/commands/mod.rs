@@ -2,6 +2,7 @@
 
 pub mod evaluate;
 pub mod experiment;
+pub mod online;
 pub mod plan;
 pub mod scenario;
 

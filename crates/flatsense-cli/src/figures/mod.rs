@@ -7,6 +7,7 @@
 mod backend;
 mod bars;
 mod map;
+mod online;
 mod style;
 #[cfg(test)]
 mod tests;
@@ -14,6 +15,7 @@ mod tests;
 pub use backend::Figure;
 pub use bars::{Bar, Panel};
 pub use map::PathSet;
+pub use online::{information_figure, online_paths_figure};
 
 use anyhow::{Result, ensure};
 use plotters::prelude::*;

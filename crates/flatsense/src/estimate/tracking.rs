@@ -148,7 +148,7 @@ fn exp<const NE: usize>(a: &SMatrix<f64, NE, NE>, s: f64) -> SMatrix<f64, NE, NE
 }
 
 /// The compensator between two measurements: the law's transitions and its extension state.
-struct Controller<const NE: usize> {
+pub(crate) struct Controller<const NE: usize> {
     gains: Vec<f64>,
     half: SMatrix<f64, NE, NE>,
     whole: SMatrix<f64, NE, NE>,
@@ -158,7 +158,8 @@ struct Controller<const NE: usize> {
 }
 
 impl<const NE: usize> Controller<NE> {
-    fn new<const N: usize, const K: usize>(law: &TrackingLaw, traj: &Trajectory<f64, N, K, NE>) -> Self {
+    /// The compensator of `law` at the start of `traj` (its extension the plan's at `t0`).
+    pub(crate) fn new<const N: usize, const K: usize>(law: &TrackingLaw, traj: &Trajectory<f64, N, K, NE>) -> Self {
         let (a, dt) = (law.closed_loop::<NE>(K), traj.horizon.step);
         Self {
             gains: law.gains.clone(),
@@ -169,8 +170,15 @@ impl<const NE: usize> Controller<NE> {
         }
     }
 
-    /// The inputs over step `i` from the estimate `q_hat` at `t_i`.
-    fn step<M, const N: usize, const K: usize>(
+    /// The controller's extended state: `q_hat` at the last step's start, then its extension at
+    /// the step's end (the compensator's own state).
+    pub(crate) fn extended_state(&self) -> &SVector<f64, NE> {
+        &self.extended
+    }
+
+    /// The inputs over step `i` of `traj` from the estimate `q_hat` at its start (the plan may
+    /// change between steps: the compensator's state carries over).
+    pub(crate) fn step<M, const N: usize, const K: usize>(
         &mut self,
         model: &M,
         traj: &Trajectory<f64, N, K, NE>,

@@ -14,6 +14,9 @@
 //!   then shapes the traversed path, the length constraint holds by construction, and the scale
 //!   (the distance `d` of `P_2`) follows from the shape.
 //!
+//! A problem whose extended initial states are known ([`Problem::initial_extension`]: a replan
+//! from a moving robot) pins them too: no free scalars under the uniform law.
+//!
 //! The remaining control points `P_{r+1}..P_L` are free. The decision vector is
 //! `(extras, P_{r+1}, ..., P_L)` (uniform) or `(P_3^shape, ..., P_L^shape)` (constant speed).
 
@@ -84,8 +87,11 @@ impl<const K: usize> Decision<K> {
         let (pinning, pinned, mut lower, mut upper) = match problem.law {
             TimingLaw::Uniform => {
                 let basis = basis_at_zero(&problem.spline, r, problem.horizon.duration);
-                let (lo, hi) = extra_bounds(problem);
-                (Pinning::Jet { extras: NE - N, pinned: r, basis }, r, lo, hi)
+                let (lo, hi) = match problem.initial_extension {
+                    Some(_) => (Vec::new(), Vec::new()),
+                    None => extra_bounds(problem),
+                };
+                (Pinning::Jet { extras: lo.len(), pinned: r, basis }, r, lo, hi)
             }
             TimingLaw::ConstantSpeed { speed } => {
                 let eta = initial_eta(problem, &vec![speed; NE - N]);
@@ -264,7 +270,7 @@ fn disagreement<const K: usize>(i: usize, found: &SVector<f64, K>, expected: &SV
 }
 
 /// `eta(t0) = F_eta(q0, extras)`: the Brunovsky state at the start for given values of the
-/// extended states absent from `q`.
+/// extended states absent from `q` (the problem's known ones when `extras` is empty).
 fn initial_eta<M, S: Sensor, T, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     extras: &[T],
@@ -277,8 +283,17 @@ where
     for i in 0..N {
         qe[i] = T::cst(problem.initial_state[i]);
     }
-    for (i, e) in extras.iter().enumerate().take(NE - N) {
-        qe[N + i] = *e;
+    match (&problem.initial_extension, extras.is_empty()) {
+        (Some(known), true) => {
+            for (i, e) in known.iter().enumerate().take(NE - N) {
+                qe[N + i] = T::cst(*e);
+            }
+        }
+        _ => {
+            for (i, e) in extras.iter().enumerate().take(NE - N) {
+                qe[N + i] = *e;
+            }
+        }
     }
     problem.model.extended_to_eta(&qe)
 }

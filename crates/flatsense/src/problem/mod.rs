@@ -58,6 +58,10 @@ pub struct Problem<M, const N: usize, const K: usize, const NE: usize, S = Built
     pub mu: f64,
     /// nominal initial state `q0`
     pub initial_state: SVector<f64, N>,
+    /// the extended states absent from `q` at `t0` when they are known (a replan from a moving
+    /// robot: the tracking compensator's state), pinned instead of free under the uniform law;
+    /// `None` (free) for a problem built by [`Problem::new`]
+    pub initial_extension: Option<Vec<f64>>,
     /// `(component, lower, upper)` state bounds
     pub state_bounds: Vec<(usize, f64, f64)>,
     /// `(component, lower, upper)` input bounds
@@ -132,6 +136,7 @@ where
             horizon,
             mu: spec.mu,
             initial_state: SVector::from_iterator(q0.iter().copied()),
+            initial_extension: None,
             state_bounds: bounds_of(&spec.state_bounds, model.state_names(), "state")?,
             input_bounds: bounds_of(&spec.input_bounds, model.input_names(), "input")?,
             singularity_margin: spec.singularity_margin,

@@ -61,6 +61,38 @@ pub struct Scenario {
     /// stays as it was).
     #[serde(default, skip_serializing_if = "ExecutionConfig::is_default")]
     pub execution: ExecutionConfig,
+    /// Online receding-horizon runs (`[online]`, defaulted; not written when it is the default).
+    #[serde(default, skip_serializing_if = "OnlineConfig::is_default")]
+    pub online: OnlineConfig,
+}
+
+/// Online receding-horizon runs (`[online]`, `flatsense online`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OnlineConfig {
+    /// Replan every this many steps (count), default 5 (2 Hz at `dT = 0.1 s`).
+    pub replan_every: usize,
+    /// The budget of one replan, ms, default 20.
+    pub max_replan_ms: f64,
+    /// The filter the tracking law and the replans read, default `ekf`.
+    pub estimator: String,
+}
+
+impl Default for OnlineConfig {
+    fn default() -> Self {
+        Self {
+            replan_every: crate::online::DEFAULT_REPLAN_EVERY,
+            max_replan_ms: crate::online::DEFAULT_MAX_REPLAN_MS,
+            estimator: EstimatorKind::Ekf.name().to_string(),
+        }
+    }
+}
+
+impl OnlineConfig {
+    /// Whether every field has its default.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// How the experiment executes its plans (`[execution]`).

@@ -31,7 +31,8 @@ mod validate;
 pub use crate::problem::{Algorithm, ConstraintRows, RandomConfig, SolverConfig};
 pub use config::{
     BoundsConfig, Covariance, DEFAULT_EXTENDED_PRIOR_VARIANCE, ESTIMATOR_NAMES, EstimationConfig, ExecutionConfig,
-    ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, Scenario, SensorConfig, SensorKind, SplineConfig,
+    ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, OnlineConfig, Scenario, SensorConfig, SensorKind,
+    SplineConfig,
 };
 pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
 pub use limits::{

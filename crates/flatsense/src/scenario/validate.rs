@@ -32,7 +32,8 @@ impl Scenario {
             self.check_speed_in_bounds(speed)?;
         }
         self.check_experiment()?;
-        self.check_execution()
+        self.check_execution()?;
+        self.check_online()
     }
 
     /// No NaN or infinity in the robot, the sensor or the covariance tables.
@@ -197,6 +198,26 @@ impl Scenario {
                     format!("= {pole} is not strictly negative (the tracking error would not decay)"),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// The online settings: a replan period within the horizon, a positive budget, a known
+    /// estimator.
+    fn check_online(&self) -> Check {
+        let online = &self.online;
+        at_least_one("online.replan_every", online.replan_every)?;
+        let steps = crate::horizon::Horizon::new(self.horizon.duration, self.horizon.step).steps;
+        if online.replan_every > steps {
+            let message = format!("= {} is longer than the horizon ({steps} steps)", online.replan_every);
+            return Err(invalid("online.replan_every", message));
+        }
+        finite("online.max_replan_ms", online.max_replan_ms)?;
+        positive("online.max_replan_ms", online.max_replan_ms)?;
+        if !ESTIMATOR_NAMES.contains(&online.estimator.as_str()) {
+            let message =
+                format!("= \"{}\" is not an estimator (valid: {})", online.estimator, ESTIMATOR_NAMES.join(", "));
+            return Err(invalid("online.estimator", message));
         }
         Ok(())
     }

@@ -13,6 +13,7 @@ mod fuzz_plans;
 mod gradients;
 mod gramian_identities;
 mod jacobians;
+mod online;
 mod planner;
 mod reproducibility;
 mod robots_and_sensors;

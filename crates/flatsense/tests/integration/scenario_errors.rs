@@ -353,6 +353,12 @@ fn every_other_invalid_value_names_its_field_and_value() {
         on_quadrotor("execution.poles", floats(&[-1.0, -2.0]), "the planar_quadrotor has relative degree 4"),
         on_unicycle("execution.poles", Value::Array(Vec::new()), "execution.poles has 0 poles"),
         on_unicycle("execution.speed", 1.0, "unknown field `speed`"),
+        on_unicycle("online.replan_every", 0, "online.replan_every = 0 must be at least 1"),
+        on_unicycle("online.replan_every", 100_000, "online.replan_every = 100000 is longer than the horizon"),
+        on_unicycle("online.max_replan_ms", 0.0, "online.max_replan_ms = 0 must be positive"),
+        on_unicycle("online.max_replan_ms", -5.0, "online.max_replan_ms = -5 must be positive"),
+        on_unicycle("online.estimator", "kalman", "online.estimator = \"kalman\" is not an estimator (valid: ekf"),
+        on_unicycle("online.horizon", 3, "unknown field `horizon`"),
         on_unicycle("experiment.estimators", Value::Array(Vec::new()), "experiment.estimators is empty"),
         on_unicycle(
             "experiment.estimators",

@@ -2,7 +2,7 @@
 //! [--threads K] [--out DIR] [--force]`: the letter's Monte-Carlo study (Fig. 1).
 
 mod args;
-mod identity;
+pub mod identity;
 mod outcome;
 mod record;
 mod run;

@@ -1,0 +1,173 @@
+//! One replan: Problem 1 for the rest of the horizon from the running estimate, with the
+//! filter's information as the prior (letter eqs. 10 and 12), warm-started from the current plan
+//! re-fitted onto the shorter horizon's spline.
+
+use crate::error::Error;
+use crate::horizon::Horizon;
+use crate::linalg::spd_inverse;
+use crate::model::FlatSystem;
+use crate::plan::decision::Pinning;
+use crate::plan::{Decision, Evaluator};
+use crate::problem::{FEASIBILITY_TOLERANCE, Problem};
+use crate::sensor::Sensor;
+use crate::trajectory::Trajectory;
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// Where a replan starts: the estimate at `t_i` and what the controller knows.
+pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
+    /// steps left in the horizon
+    pub remaining_steps: usize,
+    /// `q_hat(t_i)`
+    pub q_hat: SVector<f64, N>,
+    /// the compensator's extension states (the extended states absent from `q`)
+    pub extension: &'a [f64],
+    /// the covariance of `q_hat`
+    pub covariance: SMatrix<f64, N, N>,
+    /// the covariance of the extended estimate `(q_hat, extension)`
+    pub extended_covariance: SMatrix<f64, NE, NE>,
+    /// the budget of the solve, s
+    pub max_seconds: f64,
+}
+
+/// Problem 1 over the last `start.remaining_steps` steps from `start`: the same robot, sensor,
+/// bounds, spline (degree and count) and settings, the horizon shortened, the start and its
+/// extension pinned to the estimate, the priors the filter's information.
+pub(crate) fn replan_problem<M, S, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
+    start: &ReplanStart<'_, N, NE>,
+) -> Result<Problem<M, N, K, NE, S>, Error>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor + Clone,
+{
+    let not_positive = |name: &str| Error::Invalid {
+        field: name.to_string(),
+        message: "the running filter's covariance is not positive definite".to_string(),
+    };
+    let mut replan = problem.clone();
+    let dt = problem.horizon.step;
+    replan.horizon = Horizon::new(start.remaining_steps as f64 * dt, dt);
+    replan.initial_state = start.q_hat;
+    replan.initial_extension = Some(start.extension.to_vec());
+    replan.info.prior = spd_inverse(&start.covariance).ok_or_else(|| not_positive("P(t)"))?;
+    replan.info.extended_prior = spd_inverse(&start.extended_covariance).ok_or_else(|| not_positive("P_e(t)"))?;
+    replan.solver.max_seconds = replan.solver.max_seconds.min(start.max_seconds);
+    Ok(replan)
+}
+
+/// The decision vector of the current plan's remaining part on `replan`: the flat outputs of
+/// `current` and their time derivatives up to `r - 1` (its Brunovsky states) from sample
+/// `2 local` to its end, fitted by least squares (the `d`-th derivative weighted by the knot
+/// span to the `d`, so that every order counts in metres) with the pinned control points of
+/// `replan` (from the estimate) fixed; the free points are clamped to the decision
+/// bounds (and, where the flat output is the position, into the state box). Under the
+/// constant-speed law only `P_1` is pinned in the fit and `P_2` is projected
+/// on the heading ray.
+pub(crate) fn warm_start<M, S, const N: usize, const K: usize, const NE: usize>(
+    replan: &Problem<M, N, K, NE, S>,
+    decision: &Decision<K>,
+    current: &Trajectory<f64, N, K, NE>,
+    local: usize,
+) -> Result<Vec<f64>, Error>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+{
+    let order = NE / K; // derivatives 0..r-1 of the flat output: the Brunovsky state
+    let span = replan.horizon.duration / (replan.spline.count() - replan.spline.degree()) as f64;
+    let samples: Vec<usize> = (2 * local..current.len()).collect();
+    let mut pinned = Vec::new();
+    decision.pinned_points(replan, &[] as &[f64], &mut pinned);
+    let ray = matches!(decision.pinning, Pinning::ScaledRay { .. });
+    if ray {
+        pinned.truncate(1);
+    }
+    let (count, fixed) = (replan.spline.count(), pinned.len());
+    let free = count - fixed;
+    let last = (samples.len() - 1).max(1) as f64;
+    let duration = replan.horizon.duration;
+    let mut ws = replan.spline.workspace(order);
+    let rows = samples.len() * order;
+    let mut basis = DMatrix::<f64>::zeros(rows, free);
+    let mut rhs = DMatrix::<f64>::zeros(rows, K);
+    for (row, &j) in samples.iter().enumerate() {
+        replan.spline.basis(row as f64 / last, order, &mut ws);
+        let eta = current.eta(j);
+        for d in 0..order {
+            // d-th time derivative, weighted by span^d so that every order counts in metres
+            let (scale, weight) = (duration.powi(d as i32), span.powi(d as i32));
+            let mut target = SVector::<f64, K>::from_fn(|k, _| eta[d * K + k]);
+            for (i, p) in pinned.iter().enumerate() {
+                target -= p * (ws.derivative(d, i) / scale);
+            }
+            let r = row * order + d;
+            for c in 0..free {
+                basis[(r, c)] = ws.derivative(d, fixed + c) / scale * weight;
+            }
+            for k in 0..K {
+                rhs[(r, k)] = target[k] * weight;
+            }
+        }
+    }
+    let fitted = basis.svd(true, true).solve(&rhs, 1e-12).map_err(|e| Error::Invalid {
+        field: "warm start".to_string(),
+        message: format!("the least-squares fit failed: {e}"),
+    })?;
+    let mut points = pinned.clone();
+    points.extend((0..free).map(|c| SVector::<f64, K>::from_fn(|d, _| fitted[(c, d)])));
+    // a B-spline lies in the hull of its control points: free points inside the position box
+    // keep the refitted curve inside it where the plan ran along its edge
+    if replan.model.flat_output_is_position() {
+        let components = replan.model.position_components();
+        for p in points.iter_mut().skip(fixed.max(1)) {
+            for (d, c) in components.iter().enumerate().take(K) {
+                if let Some(&(_, lo, hi)) = replan.state_bounds.iter().find(|b| b.0 == *c) {
+                    p[d] = p[d].clamp(lo, hi);
+                }
+            }
+        }
+    }
+    if let Pinning::ScaledRay { start, direction, .. } = &decision.pinning {
+        let along = (points[1] - start).dot(direction).max(1e-3);
+        points[1] = start + direction * along;
+    }
+    let mut x = decision.from_control_points(replan, &points)?;
+    for ((v, lo), hi) in x.iter_mut().zip(&decision.lower).zip(&decision.upper) {
+        *v = v.clamp(*lo, *hi);
+    }
+    Ok(x)
+}
+
+/// `||G||_mu` of `method` at `x` if the path is feasible there (`None` otherwise).
+pub(crate) fn feasible_objective<M, S, const N: usize, const K: usize, const NE: usize>(
+    evaluator: &mut Evaluator<'_, M, N, K, NE, S>,
+    x: &[f64],
+) -> Option<f64>
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+{
+    let spectrum = evaluator.evaluate(x).ok()?;
+    let violation = evaluator.constraints().iter().fold(0.0f64, |m, g| m.max(*g));
+    (violation <= FEASIBILITY_TOLERANCE && spectrum.mu_norm.is_finite()).then_some(spectrum.mu_norm)
+}
+
+/// The extras block `(P_e)_{N.., N..}` of the covariance whose information is `extended_prior`.
+pub(crate) fn extension_covariance<const N: usize, const NE: usize>(
+    extended_prior: &SMatrix<f64, NE, NE>,
+) -> Option<DMatrix<f64>> {
+    let p = spd_inverse(extended_prior)?;
+    Some(DMatrix::from_fn(NE - N, NE - N, |i, j| p[(N + i, N + j)]))
+}
+
+/// `blkdiag(P, extras)` as an `NE x NE` covariance.
+pub(crate) fn block_diagonal<const N: usize, const NE: usize>(
+    p: &SMatrix<f64, N, N>,
+    extras: &DMatrix<f64>,
+) -> SMatrix<f64, NE, NE> {
+    SMatrix::from_fn(|i, j| match (i < N, j < N) {
+        (true, true) => p[(i, j)],
+        (false, false) => extras[(i - N, j - N)],
+        _ => 0.0,
+    })
+}

@@ -1,0 +1,90 @@
+//! Online active sensing: the receding-horizon loop on both robots from their offline plans.
+
+use flatsense::estimate::{EstimatorKind, TrackingLaw, TruthProtocol};
+use flatsense::model::FlatSystem;
+use flatsense::online::{OnlineRun, OnlineSettings, ReplanDecision, run_online};
+use flatsense::plan::plan;
+use flatsense::problem::Problem;
+use flatsense::scenario::Scenario;
+use flatsense::{AnyProblem, InitialGuess, Method};
+
+fn settings(method: Method, degree: usize) -> OnlineSettings {
+    OnlineSettings {
+        method,
+        replan_every: 5,
+        // no replan stops at its budget, so that the runs are deterministic
+        max_replan_seconds: 10.0,
+        estimator: EstimatorKind::Ekf,
+        law: TrackingLaw::from_poles(&TrackingLaw::default_poles(degree)).unwrap(),
+        truth: TruthProtocol::OnPlan,
+        seed: 1,
+    }
+}
+
+fn online<M: FlatSystem<N, 2, NE>, const N: usize, const NE: usize>(
+    problem: &Problem<M, N, 2, NE>,
+    settings: &OnlineSettings,
+) -> OnlineRun {
+    let offline = plan(problem, settings.method, InitialGuess::Random { seed: 1, index: 0 }).expect("a start");
+    let points = problem.control_points(&offline.control_points).expect("the plan's points");
+    run_online(problem, settings, &points).expect("an online run")
+}
+
+/// The run with its timings zeroed, for comparing two runs.
+fn canonical(run: &OnlineRun) -> String {
+    let mut run = run.clone();
+    for r in &mut run.online.replans {
+        r.wall_ms = 0.0;
+    }
+    format!("{run:#?}")
+}
+
+fn check<M: FlatSystem<N, 2, NE>, const N: usize, const NE: usize>(
+    name: &str,
+    problem: &Problem<M, N, 2, NE>,
+    method: Method,
+) {
+    let s = settings(method, problem.model.relative_degree());
+    let run = online(problem, &s);
+    let steps = problem.horizon.steps;
+    for (label, r) in [("online", &run.online), ("offline", &run.offline)] {
+        assert!(r.stopped.is_none(), "{name} {label}: stopped: {:?}", r.stopped);
+        assert_eq!(r.steps.len(), steps, "{name} {label}: every step is recorded");
+        let m = r.final_metrics.expect("final metrics");
+        assert!(m.rms_final.is_finite() && m.lambda_min_info > 0.0 && m.tracking_error.is_finite());
+        assert!(r.steps.iter().all(|s| s.covariance_eigenvalues.iter().all(|v| *v > 0.0)));
+    }
+    // a replan every 5 steps while at least L steps remain
+    let expected = (1..steps).filter(|i| i % s.replan_every == 0 && steps - i >= problem.spline.count()).count();
+    let replans = &run.online.replans;
+    assert_eq!(replans.len(), expected, "{name} {method}: one replan every 5 steps");
+    let applied = replans.iter().filter(|r| r.decision == ReplanDecision::Applied).count();
+    assert_eq!(run.online.plans.len(), 1 + applied);
+    assert!(2 * applied >= replans.len(), "{name} {method}: {applied} of {} replans applied", replans.len());
+    for r in replans {
+        // a plan is applied only when it ends feasible and better than the current one
+        if r.decision == ReplanDecision::Applied {
+            assert!(r.objective_after.is_finite());
+            let better = r.objective_before.is_nan() || r.objective_after > r.objective_before;
+            assert!(better, "{name}: applied {} over {}", r.objective_after, r.objective_before);
+        }
+        assert!(r.wall_ms > 0.0 && r.evaluations > 0, "{name}: {r:?}");
+    }
+    assert!(run.offline.replans.is_empty() && run.offline.plans.len() == 1);
+    // the offline run is the offline plan tracked on the same noise: both start alike
+    assert_eq!(run.online.steps[..s.replan_every], run.offline.steps[..s.replan_every]);
+    assert_eq!(canonical(&online(problem, &s)), canonical(&run), "{name} {method}: a second run differs");
+}
+#[test]
+fn online_runs_replan_and_finish_on_both_robots() {
+    for name in ["unicycle", "quadrotor"] {
+        let problem = AnyProblem::from_scenario(&Scenario::load(name).unwrap()).unwrap();
+        for method in [Method::As, Method::AsFl] {
+            match &problem {
+                AnyProblem::Unicycle(p) => check(name, p, method),
+                AnyProblem::PlanarQuadrotor(p) => check(name, p, method),
+                AnyProblem::Car(p) => check(name, p, method),
+            }
+        }
+    }
+}
