@@ -171,3 +171,60 @@ pub(crate) fn block_diagonal<const N: usize, const NE: usize>(
         _ => 0.0,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::test_paths::{quadrotor_example, unicycle_example};
+
+    /// Replans from the plan's own state at step `i` and returns the largest distance between the
+    /// warm start's sampled positions and the plan's over the rest of the horizon, and the
+    /// warm start's initial mismatch.
+    fn refit_error<M, const N: usize, const NE: usize>(
+        problem: &Problem<M, N, 2, NE>,
+        traj: &Trajectory<f64, N, 2, NE>,
+        i: usize,
+    ) -> (f64, f64)
+    where
+        M: FlatSystem<N, 2, NE>,
+    {
+        let p0 = spd_inverse(&problem.info.prior).unwrap();
+        let extras = extension_covariance::<N, NE>(&problem.info.extended_prior).unwrap();
+        let extension: Vec<f64> = traj.extended_state[2 * i].iter().skip(N).copied().collect();
+        let start = ReplanStart {
+            remaining_steps: problem.horizon.steps - i,
+            q_hat: traj.state[2 * i],
+            extension: &extension,
+            covariance: p0,
+            extended_covariance: block_diagonal::<N, NE>(&p0, &extras),
+            max_seconds: 1.0,
+        };
+        let replan = replan_problem(problem, &start).expect("a replan problem");
+        assert_eq!(replan.horizon.steps, problem.horizon.steps - i);
+        let decision = Decision::new(&replan);
+        let x = warm_start(&replan, &decision, traj, i).expect("a warm start");
+        let mut points = Vec::new();
+        decision.control_points(&replan, &x, &mut points);
+        let mut refit = Trajectory::new();
+        replan.sampler().sample(&replan.model, &points, &mut refit).expect("the warm start samples");
+        let (old, new) = (traj.positions(), refit.positions());
+        let error = new.iter().zip(&old[i..]).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        (error, replan.initial_mismatch(&refit))
+    }
+
+    #[test]
+    fn a_replan_from_the_plan_itself_warm_starts_on_the_plan() {
+        let (problem, traj) = unicycle_example();
+        for i in [10, 40, 80] {
+            let (error, mismatch) = refit_error(&problem, &traj, i);
+            println!("step {i}: the warm start is {error:.2e} m off the plan, its start {mismatch:.1e}");
+            assert!(error < 0.08 && mismatch < 1e-9, "unicycle step {i}: {error} m off the plan, start {mismatch}");
+        }
+        let (problem, traj) = quadrotor_example();
+        for i in [10, 40, 80] {
+            let (error, mismatch) = refit_error(&problem, &traj, i);
+            println!("step {i}: the warm start is {error:.2e} m off the plan, its start {mismatch:.1e}");
+            assert!(error < 0.08 && mismatch < 1e-9, "quadrotor step {i}: {error} m off the plan, start {mismatch}");
+        }
+    }
+}
