@@ -28,6 +28,7 @@ fn online(c: &mut Criterion) {
                     method,
                     replan_every: 5,
                     max_replan_seconds: 10.0,
+                    replan_ftol_rel: flatsense::online::DEFAULT_REPLAN_FTOL_REL,
                     estimator: EstimatorKind::Ekf,
                     law: TrackingLaw::from_poles(&poles).expect("stable poles"),
                     truth: TruthProtocol::OnPlan,

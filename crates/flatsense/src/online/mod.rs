@@ -36,6 +36,9 @@ use std::time::Instant;
 pub const DEFAULT_REPLAN_EVERY: usize = 5;
 /// Default budget of one replan, ms.
 pub const DEFAULT_MAX_REPLAN_MS: f64 = 20.0;
+/// Default relative tolerance on the objective of a replan: a replan's precision needs to last
+/// only until the next one.
+pub const DEFAULT_REPLAN_FTOL_REL: f64 = 1e-4;
 
 /// What an online run does.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +49,8 @@ pub struct OnlineSettings {
     pub replan_every: usize,
     /// the budget of one replan, s (the scenario's `solver.max_seconds` if smaller)
     pub max_replan_seconds: f64,
+    /// the relative tolerance on the objective of a replan's solve
+    pub replan_ftol_rel: f64,
     /// the filter whose estimate the law tracks and the replans start from
     pub estimator: EstimatorKind,
     /// the tracking law
@@ -335,6 +340,7 @@ where
             covariance,
             extended_covariance,
             max_seconds: settings.max_replan_seconds,
+            ftol_rel: settings.replan_ftol_rel,
         };
         let replan = replan_problem(problem, &start)?;
         let decision = Decision::new(&replan);

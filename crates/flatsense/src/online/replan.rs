@@ -27,11 +27,14 @@ pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
     pub extended_covariance: SMatrix<f64, NE, NE>,
     /// the budget of the solve, s
     pub max_seconds: f64,
+    /// the solve's relative tolerance on the objective
+    pub ftol_rel: f64,
 }
 
 /// Problem 1 over the last `start.remaining_steps` steps from `start`: the same robot, sensor,
 /// bounds, spline (degree and count) and settings, the horizon shortened, the start and its
-/// extension pinned to the estimate, the priors the filter's information.
+/// extension pinned to the estimate, the priors the filter's information; the solve's budget the
+/// smaller of the scenario's and the replan's, its `ftol_rel` the replan's.
 pub(crate) fn replan_problem<M, S, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     start: &ReplanStart<'_, N, NE>,
@@ -52,6 +55,7 @@ where
     replan.info.prior = spd_inverse(&start.covariance).ok_or_else(|| not_positive("P(t)"))?;
     replan.info.extended_prior = spd_inverse(&start.extended_covariance).ok_or_else(|| not_positive("P_e(t)"))?;
     replan.solver.max_seconds = replan.solver.max_seconds.min(start.max_seconds);
+    replan.solver.ftol_rel = start.ftol_rel;
     Ok(replan)
 }
 
@@ -198,6 +202,7 @@ mod tests {
             covariance: p0,
             extended_covariance: block_diagonal::<N, NE>(&p0, &extras),
             max_seconds: 1.0,
+            ftol_rel: 1e-4,
         };
         let replan = replan_problem(problem, &start).expect("a replan problem");
         assert_eq!(replan.horizon.steps, problem.horizon.steps - i);

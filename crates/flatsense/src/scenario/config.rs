@@ -76,6 +76,8 @@ pub struct OnlineConfig {
     pub max_replan_ms: f64,
     /// The filter the tracking law and the replans read, default `ekf`.
     pub estimator: String,
+    /// Relative tolerance on the objective of a replan's solve (no unit), default 1e-4.
+    pub ftol_rel: f64,
 }
 
 impl Default for OnlineConfig {
@@ -84,6 +86,7 @@ impl Default for OnlineConfig {
             replan_every: crate::online::DEFAULT_REPLAN_EVERY,
             max_replan_ms: crate::online::DEFAULT_MAX_REPLAN_MS,
             estimator: EstimatorKind::Ekf.name().to_string(),
+            ftol_rel: crate::online::DEFAULT_REPLAN_FTOL_REL,
         }
     }
 }

@@ -214,6 +214,8 @@ impl Scenario {
         }
         finite("online.max_replan_ms", online.max_replan_ms)?;
         positive("online.max_replan_ms", online.max_replan_ms)?;
+        finite("online.ftol_rel", online.ftol_rel)?;
+        positive("online.ftol_rel", online.ftol_rel)?;
         if !ESTIMATOR_NAMES.contains(&online.estimator.as_str()) {
             let message =
                 format!("= \"{}\" is not an estimator (valid: {})", online.estimator, ESTIMATOR_NAMES.join(", "));

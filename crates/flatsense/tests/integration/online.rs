@@ -14,6 +14,7 @@ fn settings(method: Method, degree: usize) -> OnlineSettings {
         replan_every: 5,
         // no replan stops at its budget, so that the runs are deterministic
         max_replan_seconds: 10.0,
+        replan_ftol_rel: flatsense::online::DEFAULT_REPLAN_FTOL_REL,
         estimator: EstimatorKind::Ekf,
         law: TrackingLaw::from_poles(&TrackingLaw::default_poles(degree)).unwrap(),
         truth: TruthProtocol::OnPlan,
