@@ -142,7 +142,7 @@ where
 }
 
 /// Checks the lengths of the trajectory and the measurements against the horizon and the sensor.
-pub(crate) fn check_inputs<S: Sensor, const N: usize, const K: usize, const NE: usize>(
+fn check_inputs<S: Sensor, const N: usize, const K: usize, const NE: usize>(
     sensor: &S,
     traj: &Trajectory<f64, N, K, NE>,
     measurements: &[DVector<f64>],
@@ -227,7 +227,6 @@ where
     M: FlatSystem<N, K, NE>,
     S: Sensor,
 {
-    check_inputs(setup.sensor, traj, measurements)?;
     let steps = traj.horizon.steps;
     let Some(truth_final) = truth.get(steps).filter(|_| truth.len() == steps + 1) else {
         return Err(EstimateError::Dimension { what: "true states", expected: steps + 1, found: truth.len() });

@@ -24,6 +24,7 @@ use nalgebra::SVector;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 /// A method of the experiment: the random baseline or a plan of one Gramian method.
@@ -336,15 +337,16 @@ where
         };
         let executed = match &settings.control {
             Control::OpenLoop => {
+                // the open-loop truth on the plan is the same for every run
                 let truth = match settings.truth {
-                    TruthProtocol::OnPlan => truth.to_vec(),
-                    TruthProtocol::Perturbed => execute_from(&problem.model, traj, &truth_start),
+                    TruthProtocol::OnPlan => Cow::Borrowed(truth),
+                    TruthProtocol::Perturbed => Cow::Owned(execute_from(&problem.model, traj, &truth_start)),
                 };
                 let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
                 run_filter(kind, &setup, traj, &z, &q_hat0).map(|filter| (truth, filter))
             }
             Control::Tracking(law) => run_tracking(kind, &setup, traj, law, &truth_start, &q_hat0, &mut rng)
-                .map(|run| (run.truth, run.filter)),
+                .map(|run| (Cow::Owned(run.truth), run.filter)),
         };
         let outcome = executed.and_then(|(truth, filter)| {
             let truth_final = truth.last().copied().unwrap_or(truth_start);
