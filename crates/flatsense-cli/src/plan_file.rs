@@ -26,3 +26,17 @@ pub fn parse_control_points(text: &str) -> Result<Vec<Vec<f64>>> {
     let plan: PlanFile = serde_json::from_str(text).context("expected {\"control_points\": [[x, y], ...]}")?;
     Ok(plan.control_points)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_points_read_back_bit_for_bit() {
+        // shortest reprs that serde_json's default float parser misses by one ulp
+        let points = vec![vec![5.548224189559939e-13, 10.499999999999973], vec![-0.5952492716133198, 1e-300]];
+        let text = serde_json::to_string(&serde_json::json!({ "control_points": points })).unwrap();
+        let bits = |p: &[Vec<f64>]| p.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&parse_control_points(&text).unwrap()), bits(&points));
+    }
+}

@@ -8,6 +8,7 @@ use crate::figures::{information_figure, online_paths_figure};
 use crate::output::{self, OutputFolder};
 use anyhow::{Context, Result, bail};
 use flatsense::estimate::{Control, ControlProtocol, EstimatorKind};
+use flatsense::experiment::stats::percentile;
 use flatsense::online::{LoopRun, OnlineRun, OnlineSettings};
 use flatsense::scenario::Scenario;
 use flatsense::{InitialGuess, Method};
@@ -157,9 +158,8 @@ fn online_json(
 ) -> Value {
     let online = loop_json(&run.online);
     let offline = loop_json(&run.offline);
-    let mut wall: Vec<f64> = run.online.replans.iter().map(|r| r.wall_ms).collect();
-    wall.sort_by(f64::total_cmp);
-    let percentile = |q: f64| wall.get(((wall.len() as f64 - 1.0) * q).round() as usize).copied();
+    let wall: Vec<f64> = run.online.replans.iter().map(|r| r.wall_ms).collect();
+    let percentile = |q: f64| percentile(&wall, q);
     json!({
         "method": settings.method.name(),
         "replan_every": settings.replan_every,

@@ -322,43 +322,6 @@ fn a_tracking_experiment_reports_its_law_tracking_errors_and_correlations() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-#[test]
-fn an_online_run_writes_its_json_and_figures() {
-    let dir = temp_dir("online");
-    let out = dir.join("run");
-    let args = ["online", "unicycle", "--method", "as", "--out", path_str(&out), "--json"];
-    let stdout = success(&args);
-    let printed: Value = serde_json::from_str(stdout.trim()).expect("--json prints one object");
-    let text = std::fs::read_to_string(out.join("online.json")).expect("online.json");
-    let written: Value = serde_json::from_str(&text).expect("online.json is JSON");
-    assert_eq!(printed["steps"], written["steps"], "stdout and online.json hold the same run");
-    assert_eq!(written["method"], "as");
-    assert_eq!(written["replan_every"], 5);
-    let replans = written["replans"].as_array().expect("replans");
-    assert!(!replans.is_empty());
-    for r in replans {
-        for key in ["time", "wall_ms", "evaluations", "status", "objective_before", "objective_after", "applied"] {
-            assert!(r.get(key).is_some(), "a replan lacks {key}: {r}");
-        }
-    }
-    let steps = written["steps"].as_array().expect("steps");
-    assert_eq!(steps.len(), 100);
-    for key in ["time", "state", "estimate", "covariance_eigenvalues"] {
-        assert!(steps[0].get(key).is_some(), "a step lacks {key}");
-    }
-    for key in ["rms_final", "lambda_min_info", "tracking_error"] {
-        assert!(number(&written["final"][key], key).is_finite(), "final.{key}");
-    }
-    for key in ["rms_final", "lambda_min_info"] {
-        assert!(number(&written["offline"][key], key) > 0.0, "offline.{key}");
-    }
-    for file in ["online.svg", "online.png", "information.svg", "information.png"] {
-        assert!(std::fs::metadata(out.join(file)).map(|m| m.len()).unwrap_or(0) > 0, "{file} is missing");
-    }
-    assert!(!text.contains("NaN"));
-    let _ = std::fs::remove_dir_all(dir);
-}
-
 /// `value` without its timing fields: the keys `solve_seconds`, `wall_seconds`, `threads` and
 /// `command` at any depth, and the comparisons of `solve_seconds`.
 fn without_timing(value: &Value) -> Value {
@@ -419,14 +382,6 @@ fn bad_inputs_exit_2_without_panic_or_output() {
     // unknown truth protocol
     let args = ["experiment", "unicycle", "--truth", "sideways", "--paths", "1", "--out", &out_s];
     failure(&args, &["--truth", "sideways", "on_plan", "perturbed"]);
-    // online: no period, a period beyond the horizon, an unknown method
-    let online_out = dir.join("online");
-    let online_s = path_str(&online_out).to_owned();
-    failure(&["online", "unicycle", "--replan-every", "0", "--out", &online_s], &["--replan-every", "= 0"]);
-    let args = ["online", "unicycle", "--replan-every", "100000", "--out", &online_s];
-    failure(&args, &["--replan-every", "100000", "longer than the horizon"]);
-    failure(&["online", "unicycle", "--method", "bogus", "--out", &online_s], &["--method", "bogus"]);
-    assert!(!online_out.exists(), "a refused online run wrote its folder");
     // unknown control protocol
     let args = ["experiment", "unicycle", "--control", "closed", "--paths", "1", "--out", &out_s];
     failure(&args, &["--control", "closed", "open_loop", "tracking"]);

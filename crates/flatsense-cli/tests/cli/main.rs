@@ -6,4 +6,5 @@ mod common;
 mod bounded_inputs;
 mod commands;
 mod experiment_folder;
+mod online;
 mod outputs;

@@ -64,6 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     estimators: EstimatorKind::ALL.to_vec(),
                     truth,
                     control: scenario.control_as(control)?,
+                    online: Default::default(),
                 };
                 let start = Instant::now();
                 let results: Vec<PathResult> =

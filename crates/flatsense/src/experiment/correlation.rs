@@ -2,7 +2,8 @@
 //! correlation between the `lambda_min` of a planned Gramian (`as`, `as-fl`) and the
 //! `lambda_min(P^-1(t_f))` of each estimator's first run.
 
-use super::monte_carlo::{MethodResult, PathMethod, PathResult};
+use super::monte_carlo::{MethodResult, PathResult};
+use super::path_method::PathMethod;
 use crate::estimate::EstimatorKind;
 use crate::gramian::Method;
 

@@ -8,74 +8,25 @@
 //! `i`, run `m`). Paths run in parallel; every random draw is seeded by `(seed, i, m)`, so results
 //! do not depend on the number of threads.
 
+use super::metrics::{EstimatorMetrics, FinishedRun, RunTally};
+use super::online_variant::{OnlineVariants, measure_online};
+use super::path_method::PathMethod;
 use crate::estimate::{
-    Control, EstimatorKind, Filter, FilterSetup, TruthProtocol, execute, execute_from, final_metrics, measurements,
-    run_filter, run_tracking,
+    Control, EstimatorKind, FilterSetup, TruthProtocol, execute, execute_from, measurements, run_filter, run_tracking,
 };
-use crate::experiment::stats::{chi_square_quantile, median};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
+use crate::online::Start;
 use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, solve};
 use crate::problem::{BetweenSamples, Problem};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-
-/// A method of the experiment: the random baseline or a plan of one Gramian method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum PathMethod {
-    /// the random feasible path (also every plan's initial guess)
-    Random,
-    /// a plan maximising the mu-norm of this method's Gramian
-    Plan(Method),
-}
-
-impl PathMethod {
-    /// Every method, in report order: the random baseline, then each Gramian method.
-    pub const ALL: [PathMethod; 5] = [
-        PathMethod::Random,
-        PathMethod::Plan(Method::As),
-        PathMethod::Plan(Method::AsFl),
-        PathMethod::Plan(Method::AsFlBrunovsky),
-        PathMethod::Plan(Method::AsFlCorrected),
-    ];
-
-    /// The names of [`Self::ALL`], as the scenario's `experiment.methods` and `--methods` take them.
-    pub const NAMES: [&'static str; 5] = [
-        PathMethod::ALL[0].name(),
-        PathMethod::ALL[1].name(),
-        PathMethod::ALL[2].name(),
-        PathMethod::ALL[3].name(),
-        PathMethod::ALL[4].name(),
-    ];
-
-    /// The name in JSON and tables (`random`, `as`, `as-fl`, ...).
-    pub const fn name(self) -> &'static str {
-        match self {
-            PathMethod::Random => "random",
-            PathMethod::Plan(m) => m.name(),
-        }
-    }
-
-    /// Parses a name of [`Self::NAMES`].
-    pub fn parse(name: &str) -> Option<Self> {
-        if name == "random" { Some(PathMethod::Random) } else { name.parse().ok().map(PathMethod::Plan) }
-    }
-
-    /// The estimator the letter pairs with this method: `flat_ekf` for AS-FL paths, `ekf` otherwise.
-    pub fn letter_estimator(self) -> EstimatorKind {
-        match self {
-            PathMethod::Plan(Method::AsFl | Method::AsFlBrunovsky | Method::AsFlCorrected) => EstimatorKind::FlatEkf,
-            _ => EstimatorKind::Ekf,
-        }
-    }
-}
 
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,32 +45,8 @@ pub struct ExperimentSettings {
     pub truth: TruthProtocol,
     /// how the truth receives its inputs
     pub control: Control,
-}
-
-/// Metrics of one estimator on one path.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EstimatorMetrics {
-    /// `RMS(e_f)` of the first run (the first that succeeded)
-    pub rms_final: f64,
-    /// median of `RMS(e_f)` over the runs
-    pub rms_final_median: f64,
-    /// RMS of the final position error of the first run, m
-    pub rms_position_final: f64,
-    /// `lambda_min(P^-1(t_f))` of the first run
-    pub lambda_min_info: f64,
-    /// mean over the runs of the NEES at `t_f`, `e_f^T P^-1(t_f) e_f` (`n` for a consistent
-    /// filter)
-    pub nees_final: f64,
-    /// fraction of the runs whose NEES at `t_f` exceeds the 95 % quantile of `chi^2_n`
-    pub nees_above_95: f64,
-    /// mean over the runs of the final tracking error `|p(t_f) - p_plan(t_f)|`, m
-    pub tracking_error_final: f64,
-    /// flat filters: `lambda_min` of the `q` block of the information `J_eta^-T P_eta^-1 J_eta^-1`
-    /// of the first run (the information with the extension states known, what the AS-FL
-    /// Gramian measures); `None` for the filters on `q`
-    pub lambda_min_info_known_extension: Option<f64>,
-    /// runs whose filter failed (left out of the medians)
-    pub failed_runs: usize,
+    /// how the online variants ([`PathMethod::Online`] in `methods`) replan
+    pub online: OnlineVariants,
 }
 
 /// One method on one path.
@@ -168,14 +95,15 @@ pub fn run_rng(seed: u64, index: usize, run: usize) -> ChaCha8Rng {
 }
 
 /// A path to measure: the random start itself or a plan from it.
-struct PathPlan {
-    control_points: Vec<Vec<f64>>,
-    status: Status,
-    evaluations: usize,
-    solve_seconds: f64,
+#[derive(Debug, Clone)]
+pub(crate) struct PathPlan {
+    pub control_points: Vec<Vec<f64>>,
+    pub status: Status,
+    pub evaluations: usize,
+    pub solve_seconds: f64,
     /// `||G||_mu` of the plan's method (NaN for the random start: its `as` value is computed)
-    objective: f64,
-    message: Option<String>,
+    pub objective: f64,
+    pub message: Option<String>,
 }
 
 /// Runs path `index` of the experiment on `problem`: the random feasible path drawn with
@@ -195,21 +123,18 @@ where
         Err(e) => return PathResult { index, methods: BTreeMap::new(), error: Some(e.to_string()) },
     };
     let solver = NloptSolver { settings: problem.solver.clone() };
-    let mut methods = BTreeMap::new();
-    let mut wanted = settings.methods.clone();
-    if !wanted.contains(&PathMethod::Random) {
-        wanted.insert(0, PathMethod::Random);
+    // the offline paths: the random start, every requested plan and the plan of each online variant
+    let mut offline = vec![PathMethod::Random];
+    for m in settings.methods.iter().map(|m| m.offline()) {
+        if !offline.contains(&m) {
+            offline.push(m);
+        }
     }
-    for method in wanted {
+    let mut methods = BTreeMap::new();
+    let mut plans = BTreeMap::new();
+    for method in offline {
         let path = match method {
-            PathMethod::Random => {
-                let mut pts = Vec::new();
-                decision.control_points(problem, &x0, &mut pts);
-                let control_points: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
-                let (status, evaluations, solve_seconds, objective) = (Status::Initial, 0, 0.0, f64::NAN);
-                PathPlan { control_points, status, evaluations, solve_seconds, objective, message: None }
-            }
-            PathMethod::Plan(m) => {
+            PathMethod::Plan(m) | PathMethod::Online(m) => {
                 let o = solve(problem, m, &solver, &x0);
                 PathPlan {
                     control_points: o.control_points,
@@ -220,10 +145,22 @@ where
                     message: o.message,
                 }
             }
+            PathMethod::Random => {
+                let mut pts = Vec::new();
+                decision.control_points(problem, &x0, &mut pts);
+                let control_points: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
+                let (status, evaluations, solve_seconds, objective) = (Status::Initial, 0, 0.0, f64::NAN);
+                PathPlan { control_points, status, evaluations, solve_seconds, objective, message: None }
+            }
         };
-        let result = measure_path(problem, settings, index, path);
         if settings.methods.contains(&method) {
-            methods.insert(method, result);
+            methods.insert(method, measure_path(problem, settings, index, &path));
+        }
+        plans.insert(method, path);
+    }
+    for &method in &settings.methods {
+        if let (PathMethod::Online(m), Some(plan)) = (method, plans.get(&method.offline())) {
+            methods.insert(method, measure_online(problem, settings, index, m, plan));
         }
     }
     PathResult { index, methods, error: None }
@@ -234,12 +171,13 @@ fn measure_path<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     settings: &ExperimentSettings,
     index: usize,
-    path: PathPlan,
+    path: &PathPlan,
 ) -> MethodResult
 where
     M: FlatSystem<N, K, NE>,
 {
-    let PathPlan { control_points, status, evaluations, solve_seconds, mut objective, mut message } = path;
+    let PathPlan { control_points, status, evaluations, solve_seconds, objective, message } = path.clone();
+    let (mut objective, mut message) = (objective, message);
     let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let mut estimators = BTreeMap::new();
@@ -313,8 +251,6 @@ fn estimate_runs<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    let p0 = problem.info.prior.try_inverse()?;
-    let l0 = p0.cholesky()?.l();
     let info = &problem.info;
     let setup = match FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior) {
         Ok(setup) => setup,
@@ -324,72 +260,29 @@ where
         }
     };
     let plan_end = problem.model.pose_of_state(&traj.state[traj.last()]);
-    let mut runs = Vec::with_capacity(settings.runs);
-    let mut first = None;
-    let mut failed = 0;
+    let mut tally = RunTally::new(kind, settings.runs);
     for run in 0..settings.runs {
         let mut rng = run_rng(settings.seed, index, run);
-        let xi = SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
-        let drawn = problem.initial_state + l0 * xi;
-        let (truth_start, q_hat0) = match settings.truth {
-            TruthProtocol::OnPlan => (problem.initial_state, drawn),
-            TruthProtocol::Perturbed => (drawn, problem.initial_state),
-        };
+        let start = Start::draw(problem, settings.truth, &mut rng)?;
         let executed = match &settings.control {
             Control::OpenLoop => {
                 // the open-loop truth on the plan is the same for every run
                 let truth = match settings.truth {
                     TruthProtocol::OnPlan => Cow::Borrowed(truth),
-                    TruthProtocol::Perturbed => Cow::Owned(execute_from(&problem.model, traj, &truth_start)),
+                    TruthProtocol::Perturbed => Cow::Owned(execute_from(&problem.model, traj, &start.truth)),
                 };
                 let z = measurements(&problem.model, &problem.info.sensor, &truth, &mut rng);
-                run_filter(kind, &setup, traj, &z, &q_hat0).map(|filter| (truth, filter))
+                run_filter(kind, &setup, traj, &z, &start.q_hat0).map(|filter| (truth, filter))
             }
-            Control::Tracking(law) => run_tracking(kind, &setup, traj, law, &truth_start, &q_hat0, &mut rng)
+            Control::Tracking(law) => run_tracking(kind, &setup, traj, law, &start.truth, &start.q_hat0, &mut rng)
                 .map(|run| (Cow::Owned(run.truth), run.filter)),
         };
-        let outcome = executed.and_then(|(truth, filter)| {
-            let truth_final = truth.last().copied().unwrap_or(truth_start);
-            let metrics = final_metrics(&problem.model, &truth_final, &filter)?;
-            let tracking = (problem.model.pose_of_state(&truth_final) - plan_end).fixed_rows::<2>(0).norm();
-            Ok((metrics, tracking, filter))
+        let finished = executed.as_ref().map_err(ToString::to_string).map(|(truth, filter)| {
+            let truth_final = truth.last().copied().unwrap_or(start.truth);
+            let tracking_error = (problem.model.pose_of_state(&truth_final) - plan_end).fixed_rows::<2>(0).norm();
+            FinishedRun { truth_final, filter, tracking_error }
         });
-        match outcome {
-            Ok((r, tracking, filter)) if r.rms_final.is_finite() && tracking.is_finite() => {
-                runs.push((r.rms_final, r.nees_final, tracking));
-                if first.is_none() {
-                    first = Some((r, known_extension_information(&filter)));
-                }
-            }
-            Ok(_) => failed += 1,
-            Err(e) => {
-                failed += 1;
-                message.get_or_insert(format!("{kind}: {e}"));
-            }
-        }
+        tally.record(&problem.model, finished, message);
     }
-    let (first, lambda_min_info_known_extension) = first?;
-    let quantile = chi_square_quantile(N as f64, 0.95);
-    let count = runs.len() as f64;
-    let rms: Vec<f64> = runs.iter().map(|r| r.0).collect();
-    Some(EstimatorMetrics {
-        rms_final: first.rms_final,
-        rms_final_median: median(&rms)?,
-        rms_position_final: first.rms_position_final,
-        lambda_min_info: first.lambda_min_info,
-        nees_final: runs.iter().map(|r| r.1).sum::<f64>() / count,
-        nees_above_95: runs.iter().filter(|r| r.1 > quantile).count() as f64 / count,
-        tracking_error_final: runs.iter().map(|r| r.2).sum::<f64>() / count,
-        lambda_min_info_known_extension,
-        failed_runs: failed,
-    })
-}
-
-/// For a flat filter, `lambda_min` of the `q` block of `(J_eta P_eta J_eta^T)^-1`.
-fn known_extension_information<const N: usize, const K: usize, const NE: usize>(
-    filter: &Filter<N, K, NE>,
-) -> Option<f64> {
-    let information = crate::linalg::spd_inverse(&filter.as_flat()?.extended_covariance())?;
-    let block = nalgebra::DMatrix::from_fn(N, N, |i, j| information[(i, j)]);
-    Some(nalgebra::SymmetricEigen::new(block).eigenvalues.min()).filter(|v| v.is_finite())
+    tally.finish(None)
 }

@@ -70,6 +70,19 @@ pub fn median(values: &[f64]) -> Option<f64> {
     Some(if sorted.len() % 2 == 1 { sorted[mid] } else { 0.5 * (sorted[mid - 1] + sorted[mid]) })
 }
 
+/// The `q`-quantile of `values` by the nearest rank of the sorted values (`q = 0.5`: a median
+/// that is one of the values; `q = 0.99`: the 99th percentile).
+///
+/// `None` when `values` is empty, contains a non-finite value or `q` is outside `[0, 1]`.
+pub fn percentile(values: &[f64], q: f64) -> Option<f64> {
+    if values.is_empty() || values.iter().any(|v| !v.is_finite()) || !(0.0..=1.0).contains(&q) {
+        return None;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.get(((sorted.len() as f64 - 1.0) * q).round() as usize).copied()
+}
+
 /// Percentage by which `other_mean` improves on `baseline_mean`.
 ///
 /// Lower-is-better metrics (RMS error, solve time): `(baseline - other) / |baseline| * 100`;

@@ -2,8 +2,10 @@
 //! improvements in percent and Wilcoxon rank-sum p-values per pair of methods.
 
 use super::correlation::{GramianCorrelation, gramian_correlations};
-use super::monte_carlo::{MethodResult, PathMethod, PathResult};
-use super::stats::{MeanStd, improvement_percent, mean_std, rank_sum_p_value};
+use super::metrics::ReplanTally;
+use super::monte_carlo::{MethodResult, PathResult};
+use super::path_method::PathMethod;
+use super::stats::{MeanStd, improvement_percent, mean_std, median, percentile, rank_sum_p_value};
 use crate::estimate::EstimatorKind;
 use crate::gramian::Method;
 use std::collections::BTreeMap;
@@ -189,6 +191,48 @@ pub struct Summary {
     pub infeasible_between_samples: BTreeMap<PathMethod, usize>,
     /// which Gramian predicts the information the filters achieve
     pub correlations: Vec<GramianCorrelation>,
+    /// per online variant and estimator, the replans over every path and run
+    pub replans: BTreeMap<(PathMethod, EstimatorKind), ReplanLatency>,
+}
+
+/// The replans of one online variant with one estimator over the whole experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplanLatency {
+    /// replans attempted
+    pub replans: usize,
+    /// replans applied
+    pub applied: usize,
+    /// median wall time of a replan, ms
+    pub wall_ms_median: Option<f64>,
+    /// 99th percentile of the wall time of a replan, ms
+    pub wall_ms_p99: Option<f64>,
+    /// longest replan, ms
+    pub wall_ms_max: Option<f64>,
+    /// median objective evaluations of a replan's solve
+    pub evaluations_median: Option<f64>,
+}
+
+impl ReplanLatency {
+    /// The latency of every replan of `method` with `estimator` over `results`.
+    pub fn of(results: &[PathResult], method: PathMethod, estimator: EstimatorKind) -> Option<Self> {
+        let tallies: Vec<&ReplanTally> = results
+            .iter()
+            .filter_map(|p| p.methods.get(&method)?.estimators.get(&estimator)?.as_ref()?.online.as_ref())
+            .collect();
+        if tallies.is_empty() {
+            return None;
+        }
+        let wall: Vec<f64> = tallies.iter().flat_map(|t| t.wall_ms.iter().copied()).collect();
+        let evaluations: Vec<f64> = tallies.iter().flat_map(|t| t.evaluations.iter().map(|&e| e as f64)).collect();
+        Some(ReplanLatency {
+            replans: tallies.iter().map(|t| t.replans).sum(),
+            applied: tallies.iter().map(|t| t.applied).sum(),
+            wall_ms_median: percentile(&wall, 0.5),
+            wall_ms_p99: percentile(&wall, 0.99),
+            wall_ms_max: percentile(&wall, 1.0),
+            evaluations_median: median(&evaluations),
+        })
+    }
 }
 
 /// The key of a metric in [`Summary::methods`]: `rms_final` (read with `ekf`, or a path metric),
@@ -212,21 +256,28 @@ pub fn readings(metric: Metric, estimators: &[EstimatorKind]) -> Vec<Reading> {
     }
 }
 
-/// The pairs compared: (AS, random), (AS-FL, random), (AS-FL, AS), and every other requested plan
-/// against random and AS.
+/// The pairs compared: (AS, random), (AS-FL, random), (AS-FL, AS), every other requested plan
+/// against random and AS, and each online variant against its offline plan.
 pub fn pairs(methods: &[PathMethod]) -> Vec<(PathMethod, PathMethod)> {
     let random = PathMethod::Random;
     let exact = PathMethod::Plan(Method::As);
     let mut out = Vec::new();
     for &m in methods {
-        if m == random {
-            continue;
-        }
-        if methods.contains(&random) {
-            out.push((m, random));
-        }
-        if m != exact && methods.contains(&exact) {
-            out.push((m, exact));
+        match m {
+            PathMethod::Random => {}
+            PathMethod::Online(_) => {
+                if methods.contains(&m.offline()) {
+                    out.push((m, m.offline()));
+                }
+            }
+            PathMethod::Plan(_) => {
+                if methods.contains(&random) {
+                    out.push((m, random));
+                }
+                if m != exact && methods.contains(&exact) {
+                    out.push((m, exact));
+                }
+            }
         }
     }
     out
@@ -287,6 +338,15 @@ pub fn summarize(results: &[PathResult], methods: &[PathMethod], estimators: &[E
             }
         }
     }
-    summary.correlations = gramian_correlations(results, methods, estimators);
+    // an online run follows many plans: no one path's Gramian to correlate
+    let offline: Vec<PathMethod> = methods.iter().copied().filter(|m| !matches!(m, PathMethod::Online(_))).collect();
+    summary.correlations = gramian_correlations(results, &offline, estimators);
+    for &m in methods.iter().filter(|m| matches!(m, PathMethod::Online(_))) {
+        for &k in estimators {
+            if let Some(latency) = ReplanLatency::of(results, m, k) {
+                summary.replans.insert((m, k), latency);
+            }
+        }
+    }
     summary
 }

@@ -2,16 +2,21 @@
 //! filter's information as the prior (letter eqs. 10 and 12), warm-started from the current plan
 //! re-fitted onto the shorter horizon's spline.
 
+use super::closed_loop::CurrentPlan;
+use super::{OnlineSettings, Replan, ReplanDecision};
 use crate::error::Error;
+use crate::estimate::tracking::Controller;
+use crate::estimate::{Estimator, Filter};
 use crate::horizon::Horizon;
 use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
 use crate::plan::decision::Pinning;
-use crate::plan::{Decision, Evaluator};
+use crate::plan::{Decision, Evaluator, NloptSolver, solve};
 use crate::problem::{FEASIBILITY_TOLERANCE, Problem};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::{DMatrix, SMatrix, SVector};
+use std::time::Instant;
 
 /// Where a replan starts: the estimate at `t_i` and what the controller knows.
 pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
@@ -174,6 +179,88 @@ pub(crate) fn block_diagonal<const N: usize, const NE: usize>(
         (false, false) => extras[(i - N, j - N)],
         _ => 0.0,
     })
+}
+
+/// Replans at global step `i`; the new plan's trajectory when it is applied.
+pub(crate) fn replan_at<M, S, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
+    settings: &OnlineSettings,
+    plan: &CurrentPlan<N, K, NE>,
+    i: usize,
+    filter: &Filter<N, K, NE>,
+    controller: &Controller<NE>,
+) -> (Replan, Option<Trajectory<f64, N, K, NE>>)
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor + Clone,
+{
+    let clock = Instant::now();
+    let mut record = Replan {
+        time: i as f64 * problem.horizon.step,
+        wall_ms: 0.0,
+        evaluations: 0,
+        status: "error".to_string(),
+        objective_before: f64::NAN,
+        objective_after: f64::NAN,
+        decision: ReplanDecision::Failed,
+        message: None,
+    };
+    let outcome = (|| -> Result<Option<Trajectory<f64, N, K, NE>>, Error> {
+        let extension: Vec<f64> = controller.extended_state().iter().skip(N).copied().collect();
+        let covariance = filter.covariance();
+        let extended_covariance = match filter.as_flat() {
+            Some(flat) => flat.extended_covariance(),
+            None => {
+                let extras = extension_covariance::<N, NE>(&problem.info.extended_prior).ok_or_else(|| {
+                    Error::Invalid { field: "P_e".into(), message: "the extended prior is not invertible".into() }
+                })?;
+                block_diagonal::<N, NE>(&covariance, &extras)
+            }
+        };
+        let start = ReplanStart {
+            remaining_steps: problem.horizon.steps - i,
+            q_hat: filter.q_hat(),
+            extension: &extension,
+            covariance,
+            extended_covariance,
+            max_seconds: settings.max_replan_seconds,
+            ftol_rel: settings.replan_ftol_rel,
+        };
+        let replan = replan_problem(problem, &start)?;
+        let decision = Decision::new(&replan);
+        let x0 = warm_start(&replan, &decision, &plan.traj, i - plan.first_step)?;
+        let mut evaluator = Evaluator::new(&replan, settings.method);
+        record.objective_before = feasible_objective(&mut evaluator, &x0).unwrap_or(f64::NAN);
+        let solver = NloptSolver { settings: replan.solver.clone() };
+        let outcome = solve(&replan, settings.method, &solver, &x0);
+        record.evaluations = outcome.evaluations;
+        record.status = outcome.status.name().to_string();
+        record.message = outcome.message.clone();
+        let feasible = outcome.max_violation <= FEASIBILITY_TOLERANCE && outcome.objective.is_finite();
+        record.objective_after = if feasible { outcome.objective } else { f64::NAN };
+        if !feasible {
+            record.decision = ReplanDecision::Infeasible;
+            return Ok(None);
+        }
+        if record.objective_before.is_finite() && outcome.objective <= record.objective_before {
+            record.decision = ReplanDecision::NotBetter;
+            return Ok(None);
+        }
+        let points = replan.control_points(&outcome.control_points)?;
+        let mut traj = Trajectory::new();
+        replan.sampler().sample(&replan.model, &points, &mut traj)?;
+        record.decision = ReplanDecision::Applied;
+        Ok(Some(traj))
+    })();
+    record.wall_ms = clock.elapsed().as_secs_f64() * 1e3;
+    match outcome {
+        Ok(traj) => (record, traj),
+        Err(e) => {
+            record.decision = ReplanDecision::Failed;
+            record.message = Some(e.to_string());
+            (record, None)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ mod gradients;
 mod gramian_identities;
 mod jacobians;
 mod online;
+mod online_experiment;
 mod planner;
 mod reproducibility;
 mod robots_and_sensors;

@@ -266,6 +266,7 @@ fn unicycle_forced_to_turn_has_no_random_path_and_plans_infeasible() {
         estimators: flatsense::estimate::EstimatorKind::DEFAULT.to_vec(),
         truth: flatsense::estimate::TruthProtocol::OnPlan,
         control: flatsense::estimate::Control::OpenLoop,
+        online: Default::default(),
     };
     let r = run_path(p, &settings, 0);
     assert!(r.methods.is_empty());

@@ -32,6 +32,7 @@ fn settings(seed: u64) -> ExperimentSettings {
         estimators: LETTER.to_vec(),
         truth: TruthProtocol::OnPlan,
         control: Control::OpenLoop,
+        online: Default::default(),
     }
 }
 
@@ -116,6 +117,7 @@ fn another_seed_changes_the_random_paths() {
         estimators: LETTER.to_vec(),
         truth: TruthProtocol::OnPlan,
         control: Control::OpenLoop,
+        online: Default::default(),
     };
     let path = |seed, i| run_path(&problem, &random_only(seed), i).methods[&RANDOM].control_points.clone();
     for i in 0..3 {
@@ -140,6 +142,7 @@ fn metrics(rms: f64, lambda_min_info: f64) -> Option<EstimatorMetrics> {
         tracking_error_final: 0.0,
         lambda_min_info_known_extension: None,
         failed_runs: 0,
+        online: None,
     })
 }
 

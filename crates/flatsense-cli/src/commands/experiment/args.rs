@@ -2,8 +2,8 @@
 //! bounded before anything is allocated.
 
 use anyhow::{Context, Result, bail};
-use flatsense::estimate::{ControlProtocol, EstimatorKind, TruthProtocol};
-use flatsense::experiment::{ExperimentSettings, PathMethod};
+use flatsense::estimate::{Control, ControlProtocol, EstimatorKind, TruthProtocol};
+use flatsense::experiment::{ExperimentSettings, OnlineVariants, PathMethod};
 use flatsense::scenario::{Scenario, check_experiment_size};
 use std::path::PathBuf;
 
@@ -41,6 +41,14 @@ pub struct Args {
     /// execution.control, open_loop)
     #[arg(long)]
     pub control: Option<String>,
+    /// add the online variant of every plan (`as-online`, `as-fl-online`, ...): the plan tracked
+    /// and replanned from the running estimate on the same paths and noise; needs tracking
+    /// control (--control tracking)
+    #[arg(long)]
+    pub online: bool,
+    /// with --online: replan every this many steps (default: the scenario's online.replan_every, 5)
+    #[arg(long)]
+    pub replan_every: Option<usize>,
     /// worker threads (default: all cores, at most 1024); results do not depend on it
     #[arg(long)]
     pub threads: Option<usize>,
@@ -81,7 +89,59 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let field_runs = if args.runs.is_some() { "--runs" } else { "experiment.runs" };
     check_experiment_size(paths, runs, field_paths, field_runs)?;
     let seed = args.seed.unwrap_or(s.experiment.seed);
-    Ok(ExperimentSettings { paths, runs, seed, methods, estimators, truth, control })
+    let mut settings = ExperimentSettings {
+        paths,
+        runs,
+        seed,
+        methods,
+        estimators,
+        truth,
+        control,
+        online: OnlineVariants { replan_every: s.online.replan_every, replan_ftol_rel: s.online.ftol_rel },
+    };
+    online_variants(s, args, &mut settings)?;
+    Ok(settings)
+}
+
+/// With `--online`: an online variant after the methods for each plan requested, replanning
+/// every `--replan-every` (or `online.replan_every`) steps.
+fn online_variants(s: &Scenario, args: &Args, settings: &mut ExperimentSettings) -> Result<()> {
+    if !args.online {
+        if let Some(k) = args.replan_every {
+            bail!("--replan-every = {k} needs --online");
+        }
+        return Ok(());
+    }
+    if settings.control == Control::OpenLoop {
+        let field = if args.control.is_some() { "--control" } else { "execution.control" };
+        bail!(
+            "--online: an online variant tracks its plans, but {field} = \"open_loop\"; pass --control tracking \
+             (the offline plans are then tracked too, so that the two compare)"
+        );
+    }
+    let plans: Vec<PathMethod> = settings.methods.iter().filter_map(|m| m.gramian()).map(PathMethod::Online).collect();
+    if plans.is_empty() {
+        bail!("--online: no plan to replan among the methods (only random)");
+    }
+    let steps = s.steps();
+    let every = args.replan_every.unwrap_or(s.online.replan_every);
+    let field = if args.replan_every.is_some() { "--replan-every" } else { "online.replan_every" };
+    if every == 0 {
+        bail!("{field} = 0: replanning needs a period of at least one step");
+    }
+    if every > steps {
+        bail!("{field} = {every} is longer than the horizon ({steps} steps)");
+    }
+    let control_points = s.spline.control_points;
+    if steps < control_points {
+        bail!(
+            "horizon.duration / horizon.step = {steps} steps: an online run needs at least as many steps as the \
+             spline's {control_points} control points (spline.control_points)"
+        );
+    }
+    settings.online.replan_every = every;
+    settings.methods.extend(plans);
+    Ok(())
 }
 
 /// The entries of a comma-separated list `flag` of `what`s, each one of `known`, none repeated.

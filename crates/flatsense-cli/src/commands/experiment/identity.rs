@@ -3,7 +3,7 @@
 //! folder may be overwritten without `--force`; and the default folder name.
 
 use anyhow::{Result, anyhow, bail};
-use flatsense::experiment::ExperimentSettings;
+use flatsense::experiment::{ExperimentSettings, PathMethod};
 use flatsense::scenario::{Scenario, ScenarioError, read_input_file};
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
@@ -26,7 +26,7 @@ pub fn sha256_hex(text: &str) -> String {
 
 /// The identity of a run (`results.json`'s `run`).
 pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: &str) -> Value {
-    json!({
+    let mut identity = json!({
         "scenario": s.name,
         "scenario_hash": scenario_hash,
         "seed": settings.seed,
@@ -37,7 +37,12 @@ pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: 
         "truth": settings.truth.name(),
         "control": settings.control.protocol().name(),
         "poles": super::record::poles(&settings.control),
-    })
+    });
+    if settings.methods.iter().any(|m| matches!(m, PathMethod::Online(_))) {
+        identity["replan_every"] = json!(settings.online.replan_every);
+        identity["replan_ftol_rel"] = json!(settings.online.replan_ftol_rel);
+    }
+    identity
 }
 
 /// `name` as a folder name: ASCII letters, digits, `-` and `_` kept, every other run of

@@ -4,6 +4,7 @@
 use crate::commands::plan::between_samples_json;
 use flatsense::AnyProblem;
 use flatsense::estimate::{Control, EstimatorKind};
+use flatsense::experiment::stats::{median, percentile};
 use flatsense::experiment::{ExperimentSettings, MethodResult, Metric, PathResult, Summary};
 use flatsense::scenario::Scenario;
 use serde_json::{Value, json};
@@ -34,7 +35,8 @@ pub struct Run<'a> {
 
 fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
     match m {
-        Some(m) => json!({
+        Some(m) => {
+            let mut v = json!({
             "rms_final": m.rms_final,
             "rms_final_median": m.rms_final_median,
             "rms_position_final": m.rms_position_final,
@@ -44,9 +46,43 @@ fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
             "tracking_error_final": m.tracking_error_final,
             "lambda_min_info_known_extension": m.lambda_min_info_known_extension,
             "failed_runs": m.failed_runs,
-        }),
+            });
+            if let Some(t) = &m.online {
+                v["replans"] = json!(t.replans);
+                v["replans_applied"] = json!(t.applied);
+                v["replan_ms_median"] = json!(percentile(&t.wall_ms, 0.5));
+                v["replan_ms_max"] = json!(percentile(&t.wall_ms, 1.0));
+                let evaluations: Vec<f64> = t.evaluations.iter().map(|&e| e as f64).collect();
+                v["replan_evaluations_median"] = json!(median(&evaluations));
+            }
+            v
+        }
         None => Value::Null,
     }
+}
+
+/// The online variants' replanning over the whole experiment (`null` without them).
+fn online_json(run: &Run<'_>) -> Value {
+    if run.summary.replans.is_empty() {
+        return Value::Null;
+    }
+    let latency: Vec<Value> = run
+        .summary
+        .replans
+        .iter()
+        .map(|((m, k), l)| {
+            json!({
+                "method": m.name(), "estimator": k.name(), "replans": l.replans, "applied": l.applied,
+                "wall_ms_median": l.wall_ms_median, "wall_ms_p99": l.wall_ms_p99, "wall_ms_max": l.wall_ms_max,
+                "evaluations_median": l.evaluations_median,
+            })
+        })
+        .collect();
+    json!({
+        "replan_every": run.settings.online.replan_every,
+        "replan_ftol_rel": run.settings.online.replan_ftol_rel,
+        "latency": latency,
+    })
 }
 
 fn method_json(r: &MethodResult, estimators: &[EstimatorKind]) -> Value {
@@ -158,6 +194,7 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "summary": summary_value,
         "comparisons": comparisons,
         "correlations": correlations_json(summary),
+        "online": online_json(run),
     })
 }
 

@@ -6,7 +6,7 @@ use super::args::{settings, threads};
 use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
 use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
 use super::record::{Run, command_line, cores, results_json};
-use super::tables::{Cells, consistency_table, correlation_table, fig1_table, pairwise_table, panels};
+use super::tables::{Cells, consistency_table, correlation_table, fig1_table, online_table, pairwise_table, panels};
 use crate::commands::load;
 use crate::figures::{PathSet, fig1, paths_figure};
 use crate::output::{self, OutputFolder};
@@ -107,6 +107,16 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let consistency = consistency_table(summary, &settings.methods, &settings.estimators, n, settings.runs);
     let pairwise = pairwise_table(summary, Reading::Letter);
     let correlation = correlation_table(summary, &settings.methods, &settings.estimators);
+    let online = online_table(summary, &settings.methods, &settings.estimators);
+    let online_md = if online.1.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "## Online (replanned every {} steps from the estimate) against the offline plans, same paths and noise\n\n{}\n",
+            settings.online.replan_every,
+            markdown_table(&online.0, &online.1)
+        )
+    };
     let failed = format!(
         "Paths without a random feasible path: {}. Paths left out per method (no complete estimate): {}.",
         summary.failed_paths.len(),
@@ -126,6 +136,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
          ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
          {}\
          ## Consistency: NEES at t_f (n = {n} for a consistent filter), and tracking\n\n{}\n\
+         {}\
          ## Which Gramian predicts the information: Spearman's rho of lambda_min(Gramian) against the filter's lambda_min(P^-1(t_f)) over the paths (first run)\n\n{}\n\
          ## Pairwise comparisons (letter pairing; p < 1e-4 shown as 0)\n\n{}\n",
         s.name,
@@ -147,6 +158,7 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
             ))
             .collect::<String>(),
         markdown_table(&consistency.0, &consistency.1),
+        online_md,
         markdown_table(&correlation.0, &correlation.1),
         markdown_table(&pairwise.0, &pairwise.1),
     );
@@ -166,6 +178,9 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let mut tables: Vec<Table> = vec![("Fig. 1 table, the letter's pairing".into(), letter.0, letter.1)];
     tables.extend(same.into_iter().map(|(k, t)| (format!("Every path estimated with {k}"), t.0, t.1)));
     tables.push(("Consistency: NEES at t_f, and tracking".into(), consistency.0, consistency.1));
+    if !online.1.is_empty() {
+        tables.push(("Online against the offline plans".into(), online.0, online.1));
+    }
     tables.push(("Which Gramian predicts the information (Spearman's rho)".into(), correlation.0, correlation.1));
     tables.push(("Pairwise comparisons (letter pairing)".into(), pairwise.0, pairwise.1));
     let svgs = vec![

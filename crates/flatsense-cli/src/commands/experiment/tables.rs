@@ -247,3 +247,61 @@ pub fn panels(summary: &Summary, methods: &[PathMethod]) -> Vec<Panel> {
         },
     ]
 }
+
+/// Each online variant against its offline plan, with every estimator: final error, information
+/// and tracking error (offline → online, improvement, rank-sum p), and the replans' latency.
+pub fn online_table(summary: &Summary, methods: &[PathMethod], estimators: &[EstimatorKind]) -> Cells {
+    let header: Vec<String> = [
+        "online",
+        "estimator",
+        "RMS(e_f) offline → online",
+        "gain",
+        "p",
+        "λmin(P⁻¹(t_f)) offline → online",
+        "gain",
+        "p",
+        "|p(t_f) - p_plan(t_f)|, m",
+        "replans applied",
+        "replan ms median / p99 / max",
+        "evaluations median",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mean = |m: PathMethod, key: &str| {
+        summary.methods.get(&m).and_then(|t| t.get(key)).map_or("n/a".into(), |ms| format!("{:.4}", ms.mean))
+    };
+    let ms = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.1}"));
+    let mut rows = Vec::new();
+    for &m in methods.iter().filter(|m| matches!(m, PathMethod::Online(_))) {
+        let offline = m.offline();
+        for &k in estimators {
+            let reading = Reading::With(k);
+            let pair = |metric: Metric| {
+                let key = summary_key(metric, reading);
+                let (gain, p) = comparison(summary, m, offline, metric, reading);
+                (format!("{} → {}", mean(offline, &key), mean(m, &key)), gain, p)
+            };
+            let (rms, rms_gain, rms_p) = pair(Metric::RmsFinal);
+            let (info, info_gain, info_p) = pair(Metric::LambdaMinInfo);
+            let tracking = summary_key(Metric::TrackingErrorFinal, reading);
+            let latency = summary.replans.get(&(m, k));
+            rows.push(vec![
+                m.name().into(),
+                k.name().into(),
+                rms,
+                rms_gain,
+                rms_p,
+                info,
+                info_gain,
+                info_p,
+                format!("{} → {}", mean(offline, &tracking), mean(m, &tracking)),
+                latency.map_or("n/a".into(), |l| format!("{} / {}", l.applied, l.replans)),
+                latency.map_or("n/a".into(), |l| {
+                    format!("{} / {} / {}", ms(l.wall_ms_median), ms(l.wall_ms_p99), ms(l.wall_ms_max))
+                }),
+                latency.map_or("n/a".into(), |l| ms(l.evaluations_median)),
+            ]);
+        }
+    }
+    (header, rows)
+}
