@@ -39,7 +39,7 @@ pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
 /// Problem 1 over the last `start.remaining_steps` steps from `start`: the same robot, sensor,
 /// bounds, spline (degree and count) and settings, the horizon shortened, the start and its
 /// extension pinned to the estimate, the priors the filter's information; the solve's budget the
-/// smaller of the scenario's and the replan's, its `ftol_rel` the replan's.
+/// smaller of the scenario's and the replan's, its `ftol_rel` the replan's, no fallback runs.
 pub(crate) fn replan_problem<M, S, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     start: &ReplanStart<'_, N, NE>,
@@ -61,6 +61,8 @@ where
     replan.info.extended_prior = spd_inverse(&start.extended_covariance).ok_or_else(|| not_positive("P_e(t)"))?;
     replan.solver.max_seconds = replan.solver.max_seconds.min(start.max_seconds);
     replan.solver.ftol_rel = start.ftol_rel;
+    // the warm start lies next to the optimum: a run that ends near it has converged
+    replan.solver.rescue_stalls = false;
     Ok(replan)
 }
 

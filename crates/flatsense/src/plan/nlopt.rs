@@ -89,7 +89,7 @@ impl NlpSolver for NloptSolver {
         let floor = first.start;
         let f0 = first.initial_objective;
         let mut best = first.outcome;
-        if f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
+        if self.settings.rescue_stalls && f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
             self.rescue(nlp, f0, &mut best, &mut working, &mut budget);
         }
         let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));

@@ -73,6 +73,11 @@ pub struct SolverConfig {
     /// a slowly varying position can take longer blocks, fewer rows for SLSQP's least squares.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub state_block_samples: Option<usize>,
+    /// Whether a run that ends within 0.1 % of its start gets the fallback runs (on: solves from
+    /// a random start, where such a run has stalled; off: replans warm-started next to an
+    /// optimum, where it has converged). Not a scenario key.
+    #[serde(skip)]
+    pub rescue_stalls: bool,
 }
 
 /// Default of `solver.max_evaluations` (count).
@@ -104,6 +109,7 @@ impl Default for SolverConfig {
             constraint_rows: ConstraintRows::default(),
             block_samples: 5,
             state_block_samples: None,
+            rescue_stalls: true,
         }
     }
 }

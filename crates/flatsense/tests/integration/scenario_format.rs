@@ -48,6 +48,9 @@ fn omitted_tables_take_their_defaults_and_are_written_out_resolved() {
     assert_eq!(minimal.solver.constraint_rows, ConstraintRows::Screened);
     assert_eq!(minimal.solver.block_samples, 5);
     assert_eq!(minimal.solver.state_block_samples, None);
+    assert!(minimal.solver.rescue_stalls, "a solve from a random start rescues a stalled run");
+    let written = Scenario::load("unicycle").expect("valid");
+    assert!(written.solver.rescue_stalls && !written.to_toml_string().contains("rescue"), "not a scenario key");
     assert_eq!(minimal.information.mu, 10.0);
     assert_eq!((minimal.random.step, minimal.random.max_attempts), (3.0, 20_000));
     assert_eq!(minimal.experiment.paths, None);
