@@ -33,6 +33,7 @@ fn online(c: &mut Criterion) {
                     law: TrackingLaw::from_poles(&poles).expect("stable poles"),
                     truth: TruthProtocol::OnPlan,
                     seed: 1,
+                    compare_cold: false,
                 };
                 group.bench_function(method.name(), |b| {
                     b.iter(|| run_online(p, &settings, black_box(&points)).expect("an online run"))

@@ -8,7 +8,7 @@ use crate::figures::{information_figure, online_paths_figure};
 use crate::output::{self, OutputFolder};
 use anyhow::{Context, Result, bail};
 use flatsense::estimate::{Control, ControlProtocol, EstimatorKind};
-use flatsense::experiment::stats::percentile;
+use flatsense::experiment::stats::{median, percentile};
 use flatsense::online::{LoopRun, OnlineRun, OnlineSettings};
 use flatsense::scenario::Scenario;
 use flatsense::{InitialGuess, Method};
@@ -39,6 +39,10 @@ pub struct Args {
     /// print online.json's object on stdout instead of a summary
     #[arg(long)]
     pub json: bool,
+    /// also solve every replan cold from a random start (not applied, not timed in the replan) to
+    /// measure what the warm start saves: `cold` per replan, ratios under `timing`
+    #[arg(long)]
+    pub compare_cold: bool,
     /// replace an output folder that holds files other than an online run's
     #[arg(long)]
     pub force: bool,
@@ -74,6 +78,7 @@ fn settings(s: &Scenario, args: &Args, steps: usize, control_points: usize) -> R
         law,
         truth: s.execution.truth,
         seed: args.seed.unwrap_or(s.experiment.seed),
+        compare_cold: args.compare_cold,
     })
 }
 
@@ -138,7 +143,9 @@ fn loop_json(r: &LoopRun) -> Value {
             json!({"time": p.time, "wall_ms": p.wall_ms, "evaluations": p.evaluations, "status": p.status,
                    "objective_before": p.objective_before, "objective_after": p.objective_after,
                    "applied": p.decision == flatsense::online::ReplanDecision::Applied,
-                   "decision": p.decision.name(), "message": p.message})
+                   "decision": p.decision.name(), "message": p.message,
+                   "cold": p.cold.as_ref().map(|c| json!({"wall_ms": c.wall_ms, "evaluations": c.evaluations,
+                                                          "status": c.status, "objective": c.objective}))})
         })
         .collect();
     let final_metrics = r.final_metrics.map(
@@ -187,8 +194,18 @@ fn online_json(
             "online_seconds": online_seconds,
             "replan_ms_median": percentile(0.5),
             "replan_ms_p99": percentile(0.99),
+            "warm_evaluations_median": median(&evaluations(&run.online, false)),
+            "cold_evaluations_median": median(&evaluations(&run.online, true)),
+            "cold_ms_median": median(&run.online.replans.iter().filter_map(|r| Some(r.cold.as_ref()?.wall_ms)).collect::<Vec<_>>()),
         },
     })
+}
+
+/// The evaluations of the replans (warm) or of their cold solves.
+fn evaluations(r: &LoopRun, cold: bool) -> Vec<f64> {
+    let count =
+        |p: &flatsense::online::Replan| if cold { Some(p.cold.as_ref()?.evaluations) } else { Some(p.evaluations) };
+    r.replans.iter().filter_map(count).map(|e| e as f64).collect()
 }
 
 /// `lambda_min(P^-1)` against time, starting at 0 with the prior's.

@@ -120,6 +120,7 @@ where
         law: law.clone(),
         truth: settings.truth,
         seed: settings.seed,
+        compare_cold: false,
     };
     let mut tally = RunTally::new(kind, settings.runs);
     let mut replans = ReplanTally::default();

@@ -53,6 +53,9 @@ pub struct OnlineSettings {
     pub truth: TruthProtocol,
     /// the seed of the start and noise draws
     pub seed: u64,
+    /// also solve every replan cold, from a random start, to measure what the warm start saves
+    /// (never applied; its time is not counted in the replan's)
+    pub compare_cold: bool,
 }
 
 /// Why a replan was or was not applied.
@@ -99,6 +102,21 @@ pub struct Replan {
     pub decision: ReplanDecision,
     /// why the replan failed, if it did
     pub message: Option<String>,
+    /// the same replan solved cold ([`OnlineSettings::compare_cold`])
+    pub cold: Option<ColdSolve>,
+}
+
+/// A replan solved cold, from a random feasible start, with the fallback runs of a cold solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColdSolve {
+    /// wall time, ms
+    pub wall_ms: f64,
+    /// objective evaluations
+    pub evaluations: usize,
+    /// the solver's status name, or why no random start could be drawn
+    pub status: String,
+    /// `||G||_mu` of its result (NaN when infeasible or absent)
+    pub objective: f64,
 }
 
 /// The robot and its filter after one step.

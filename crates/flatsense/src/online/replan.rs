@@ -3,7 +3,7 @@
 //! re-fitted onto the shorter horizon's spline.
 
 use super::closed_loop::CurrentPlan;
-use super::{OnlineSettings, Replan, ReplanDecision};
+use super::{ColdSolve, OnlineSettings, Replan, ReplanDecision};
 use crate::error::Error;
 use crate::estimate::tracking::Controller;
 use crate::estimate::{Estimator, Filter};
@@ -11,12 +11,12 @@ use crate::horizon::Horizon;
 use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
 use crate::plan::decision::Pinning;
-use crate::plan::{Decision, Evaluator, NloptSolver, solve};
-use crate::problem::{FEASIBILITY_TOLERANCE, Problem};
+use crate::plan::{Decision, Evaluator, InitialGuess, NloptSolver, initial_decision, solve};
+use crate::problem::{FEASIBILITY_TOLERANCE, Problem, SolverConfig};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::{DMatrix, SMatrix, SVector};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Where a replan starts: the estimate at `t_i` and what the controller knows.
 pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
@@ -206,7 +206,9 @@ where
         objective_after: f64::NAN,
         decision: ReplanDecision::Failed,
         message: None,
+        cold: None,
     };
+    let mut cold_time = Duration::ZERO;
     let outcome = (|| -> Result<Option<Trajectory<f64, N, K, NE>>, Error> {
         let extension: Vec<f64> = controller.extended_state().iter().skip(N).copied().collect();
         let covariance = filter.covariance();
@@ -235,6 +237,11 @@ where
         record.objective_before = feasible_objective(&mut evaluator, &x0).unwrap_or(f64::NAN);
         let solver = NloptSolver { settings: replan.solver.clone() };
         let outcome = solve(&replan, settings.method, &solver, &x0);
+        if settings.compare_cold {
+            let cold_clock = Instant::now();
+            record.cold = Some(cold_solve(&replan, settings, problem.solver.max_seconds, i));
+            cold_time = cold_clock.elapsed();
+        }
         record.evaluations = outcome.evaluations;
         record.status = outcome.status.name().to_string();
         record.message = outcome.message.clone();
@@ -254,7 +261,7 @@ where
         record.decision = ReplanDecision::Applied;
         Ok(Some(traj))
     })();
-    record.wall_ms = clock.elapsed().as_secs_f64() * 1e3;
+    record.wall_ms = clock.elapsed().saturating_sub(cold_time).as_secs_f64() * 1e3;
     match outcome {
         Ok(traj) => (record, traj),
         Err(e) => {
@@ -262,6 +269,41 @@ where
             record.message = Some(e.to_string());
             (record, None)
         }
+    }
+}
+
+/// The replan solved cold, from a random feasible start of its own (seeded by the step `i`), as
+/// an offline solve is (the fallback runs of a solve from a random start, the scenario's
+/// `max_seconds`): what the warm start saves.
+fn cold_solve<M, S, const N: usize, const K: usize, const NE: usize>(
+    replan: &Problem<M, N, K, NE, S>,
+    settings: &OnlineSettings,
+    max_seconds: f64,
+    i: usize,
+) -> ColdSolve
+where
+    M: FlatSystem<N, K, NE>,
+    S: Sensor,
+{
+    let clock = Instant::now();
+    let solver = NloptSolver { settings: SolverConfig { rescue_stalls: true, max_seconds, ..replan.solver.clone() } };
+    match initial_decision(replan, InitialGuess::Random { seed: settings.seed, index: i as u64 }) {
+        Ok(x0) => {
+            let outcome = solve(replan, settings.method, &solver, &x0);
+            let feasible = outcome.max_violation <= FEASIBILITY_TOLERANCE && outcome.objective.is_finite();
+            ColdSolve {
+                wall_ms: clock.elapsed().as_secs_f64() * 1e3,
+                evaluations: outcome.evaluations,
+                status: outcome.status.name().to_string(),
+                objective: if feasible { outcome.objective } else { f64::NAN },
+            }
+        }
+        Err(e) => ColdSolve {
+            wall_ms: clock.elapsed().as_secs_f64() * 1e3,
+            evaluations: 0,
+            status: format!("no random start: {e}"),
+            objective: f64::NAN,
+        },
     }
 }
 

@@ -19,6 +19,7 @@ fn settings(method: Method, degree: usize) -> OnlineSettings {
         law: TrackingLaw::from_poles(&TrackingLaw::default_poles(degree)).unwrap(),
         truth: TruthProtocol::OnPlan,
         seed: 1,
+        compare_cold: false,
     }
 }
 
@@ -88,4 +89,17 @@ fn online_runs_replan_and_finish_on_both_robots() {
             }
         }
     }
+}
+
+#[test]
+fn a_cold_reference_is_measured_and_never_applied() {
+    let problem = AnyProblem::from_scenario(&Scenario::load("unicycle").unwrap()).unwrap();
+    let AnyProblem::Unicycle(p) = &problem else { unreachable!("the unicycle scenario") };
+    let warm = settings(Method::As, 2);
+    let with_cold = OnlineSettings { compare_cold: true, ..warm.clone() };
+    let (a, b) = (online(p, &warm), online(p, &with_cold));
+    assert_eq!(a.online.steps, b.online.steps, "the cold solves change nothing of the run");
+    assert!(b.online.replans.iter().all(|r| r.cold.is_some()) && a.online.replans.iter().all(|r| r.cold.is_none()));
+    let solved = b.online.replans.iter().filter_map(|r| r.cold.as_ref()).filter(|c| c.evaluations > 0).count();
+    assert!(solved > 0, "some cold solves found a random start");
 }
