@@ -156,3 +156,9 @@ def test_evaluate_fields(name):
     assert e["feasible"] is True and e["max_violation"] <= 1e-6
     assert is_float64(e["initial_state"], (n,)) and is_float64(e["final_state"], (n,))
     assert e["path_length"] > 0.0
+
+
+def test_the_package_docstring_example_runs():
+    import doctest
+
+    assert doctest.testmod(flatsense).failed == 0
