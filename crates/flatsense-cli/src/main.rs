@@ -65,6 +65,18 @@ enum Command {
     /// Receding-horizon replanning from the running estimate, in closed loop, against the offline
     /// plan on the same noise: online.json, online.svg/png, information.svg/png
     Online(commands::online::Args),
+    /// Combine the folders of `experiment --shard i/n` runs of one experiment into the folder one
+    /// run would have written
+    Merge {
+        /// the merged run's folder (its parent must exist)
+        out: PathBuf,
+        /// the shards' folders, one per shard
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// replace an output folder that holds a different run, or files that are not a run
+        #[arg(long)]
+        force: bool,
+    },
     /// Show or check scenarios.
     Scenario {
         #[command(subcommand)]
@@ -105,6 +117,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         ),
         Command::Experiment(args) => commands::experiment::run(args),
         Command::Online(args) => commands::online::run(args),
+        Command::Merge { out, dirs, force } => commands::experiment::merge(&out, &dirs, force),
         Command::Scenario { action } => match action {
             ScenarioAction::Show { scenario } => commands::scenario::show(&scenario),
             ScenarioAction::Check { scenario } => commands::scenario::check(&scenario),

@@ -8,3 +8,4 @@ mod commands;
 mod experiment_folder;
 mod online;
 mod outputs;
+mod shards;

@@ -44,7 +44,8 @@ use std::str::FromStr;
 use thiserror::Error;
 
 /// Which estimator runs over the executed plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum EstimatorKind {
     /// `ekf`: EKF on the original nonlinear model ([`Ekf`]).
     Ekf,

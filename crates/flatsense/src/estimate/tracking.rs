@@ -31,7 +31,8 @@ use thiserror::Error;
 const SINGULAR_MARGIN: f64 = 1e-12;
 
 /// How the true robot receives its inputs: the plan's open-loop, or a tracking law's.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Control {
     /// the planned physical inputs (the letter's)
     #[default]
@@ -56,6 +57,20 @@ impl Control {
 pub struct TrackingLaw {
     poles: Vec<f64>,
     gains: Vec<f64>,
+}
+
+/// A law is written as its poles and read back through [`TrackingLaw::from_poles`].
+impl serde::Serialize for TrackingLaw {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.poles.serialize(s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for TrackingLaw {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let poles = Vec::<f64>::deserialize(d)?;
+        TrackingLaw::from_poles(&poles).map_err(serde::de::Error::custom)
+    }
 }
 
 /// Poles a tracking law cannot have.

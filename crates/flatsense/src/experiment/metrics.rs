@@ -5,9 +5,10 @@ use crate::experiment::stats::{chi_square_quantile, median};
 use crate::model::FlatSystem;
 use crate::online::Replan;
 use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
 
 /// Metrics of one estimator on one path.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EstimatorMetrics {
     /// `RMS(e_f)` of the first run (the first that succeeded)
     pub rms_final: f64,
@@ -36,7 +37,7 @@ pub struct EstimatorMetrics {
 }
 
 /// The replans of an online variant's runs on one path.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ReplanTally {
     /// replans attempted
     pub replans: usize,

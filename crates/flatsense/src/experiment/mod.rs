@@ -2,6 +2,7 @@
 
 pub mod correlation;
 mod metrics;
+pub(crate) mod nan_as_null;
 pub mod monte_carlo;
 mod online_variant;
 mod path_method;

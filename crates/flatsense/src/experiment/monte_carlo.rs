@@ -25,11 +25,12 @@ use crate::trajectory::Trajectory;
 use nalgebra::SVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 /// What to run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExperimentSettings {
     /// number of paths
     pub paths: usize,
@@ -50,7 +51,7 @@ pub struct ExperimentSettings {
 }
 
 /// One method on one path.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodResult {
     /// all `L` control points
     pub control_points: Vec<Vec<f64>>,
@@ -59,12 +60,16 @@ pub struct MethodResult {
     /// objective evaluations (the `iterations` of the JSON outputs)
     pub evaluations: usize,
     /// solve wall time, s (0 for the random baseline)
+    #[serde(with = "super::nan_as_null")]
     pub solve_seconds: f64,
     /// `||G||_mu` of the method's Gramian (the `as` Gramian for the random baseline)
+    #[serde(with = "super::nan_as_null")]
     pub objective: f64,
     /// `lambda_min` of the exact (`as`) Gramian of the path
+    #[serde(with = "super::nan_as_null")]
     pub lambda_min_gramian: f64,
     /// `lambda_min` of the path's `as-fl` Gramian (letter eq. 21)
+    #[serde(with = "super::nan_as_null")]
     pub lambda_min_gramian_as_fl: f64,
     /// the path's constraints on a grid ten times finer than the solver's samples
     /// ([`Problem::check_between_samples`]; `Err` with the reason when it cannot be sampled)
@@ -76,7 +81,7 @@ pub struct MethodResult {
 }
 
 /// One path index: every method's path and metrics, or why the path could not be drawn.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PathResult {
     /// path index
     pub index: usize,

@@ -19,7 +19,7 @@ use crate::trajectory::Trajectory;
 use std::collections::BTreeMap;
 
 /// How the online variants replan.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OnlineVariants {
     /// replan every this many steps
     pub replan_every: usize,

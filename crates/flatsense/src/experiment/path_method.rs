@@ -89,3 +89,16 @@ impl std::fmt::Display for PathMethod {
         f.write_str(self.name())
     }
 }
+
+impl serde::Serialize for PathMethod {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for PathMethod {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        PathMethod::parse(&name).ok_or_else(|| serde::de::Error::custom(format!("unknown method `{name}`")))
+    }
+}

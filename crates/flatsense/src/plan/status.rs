@@ -3,7 +3,8 @@
 use std::fmt;
 
 /// How an optimisation ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Status {
     /// The solver's tolerances were met at a feasible point.
     Converged,

@@ -13,9 +13,10 @@ use crate::trajectory::Trajectory;
 pub const FINE_REFINEMENT: usize = 10;
 
 /// The largest constraint violation of a plan on the fine grid.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BetweenSamples {
     /// the largest `g` on the fine grid, clamped at 0 (in the unit of the constrained quantity)
+    #[serde(with = "crate::experiment::nan_as_null")]
     pub max_violation: f64,
     /// which constraint, at which time (`"bounds.input.omega upper at t = 9.93 s"`), empty when
     /// none is violated

@@ -49,6 +49,10 @@ pub struct Args {
     /// with --online: replan every this many steps (default: the scenario's online.replan_every, 5)
     #[arg(long)]
     pub replan_every: Option<usize>,
+    /// compute only the i-th of n contiguous shares of the paths (1 <= i <= n), for a study spread
+    /// over machines; `flatsense merge` combines the shards' folders
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
     /// worker threads (default: all cores, at most 1024); results do not depend on it
     #[arg(long)]
     pub threads: Option<usize>,

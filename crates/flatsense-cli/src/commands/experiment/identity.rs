@@ -113,7 +113,7 @@ pub fn check_folder(flag: &str, dir: &Path, identity: &Value, force: bool) -> Re
 }
 
 /// The keys of `new` whose values differ in `old`: `seed 4 there, 5 here`.
-fn differences(old: &Value, new: &Value) -> String {
+pub fn differences(old: &Value, new: &Value) -> String {
     let Some(keys) = new.as_object() else {
         return "another identity".to_owned();
     };

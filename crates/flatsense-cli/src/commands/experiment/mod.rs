@@ -3,11 +3,15 @@
 
 mod args;
 pub mod identity;
+mod merge;
 mod outcome;
 mod record;
+mod results_csv;
 mod run;
+pub mod shard;
 mod tables;
 
 pub use args::Args;
+pub use merge::merge;
 pub use outcome::AllPathsFailed;
 pub use run::run;

@@ -31,6 +31,8 @@ pub struct Run<'a> {
     pub wall: f64,
     /// Worker threads used.
     pub threads: usize,
+    /// A shard's share and the identity of its whole run (`None`: every path)
+    pub shard: Option<(super::shard::Shard, &'a Value)>,
 }
 
 fn metrics_json(m: &Option<flatsense::experiment::EstimatorMetrics>) -> Value {
@@ -195,6 +197,7 @@ pub fn results_json(run: &Run<'_>) -> Value {
         "comparisons": comparisons,
         "correlations": correlations_json(summary),
         "online": online_json(run),
+        "shard": run.shard.map(|(sh, _)| sh.label()),
     })
 }
 

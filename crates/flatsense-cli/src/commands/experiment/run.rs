@@ -6,6 +6,7 @@ use super::args::{settings, threads};
 use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
 use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
 use super::record::{Run, command_line, cores, results_json};
+use super::shard::{SHARD_FILE, Shard, ShardFile};
 use super::tables::{Cells, consistency_table, correlation_table, fig1_table, online_table, pairwise_table, panels};
 use crate::commands::load;
 use crate::figures::{PathSet, fig1, paths_figure};
@@ -25,22 +26,36 @@ use std::time::Instant;
 pub fn run(args: Args) -> Result<()> {
     let (s, problem) = load(&args.scenario)?;
     let settings = settings(&s, &args)?;
+    let shard = args.shard.as_deref().map(|text| Shard::parse(text, settings.paths)).transpose()?;
+    let share = shard.map_or(0..settings.paths, |sh| sh.paths(settings.paths));
     let threads = threads(&args)?;
     // each worker thread holds one planner's work memory
     let field = if args.threads.is_some() { "--threads" } else { "horizon.step" };
     flatsense::scenario::check_plan_memory(s.steps(), threads.min(settings.paths), field)?;
     let (dir, create_parent) = match &args.out {
         Some(dir) => (dir.clone(), false),
-        None => (default_folder(&s, settings.seed), true),
+        None => {
+            let dir = default_folder(&s, settings.seed);
+            match shard {
+                Some(sh) => {
+                    (dir.with_file_name(format!("{}-shard-{}-of-{}", file_name(&dir), sh.index, sh.count)), true)
+                }
+                None => (dir, true),
+            }
+        }
     };
     let folder = OutputFolder::claim("--out", &dir, create_parent)?;
     let scenario_toml = scenario_toml(&s);
     let scenario_hash = sha256_hex(&scenario_toml);
-    let identity = run_identity(&s, &settings, &scenario_hash);
+    let whole_run = run_identity(&s, &settings, &scenario_hash);
+    let mut identity = whole_run.clone();
+    if let Some(sh) = shard {
+        identity["shard"] = serde_json::json!(sh.label());
+    }
     check_folder("--out", &dir, &identity, args.force)?;
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads")?;
-    let bar = ProgressBar::new(settings.paths as u64);
+    let bar = ProgressBar::new(share.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} paths, {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -49,7 +64,8 @@ pub fn run(args: Args) -> Result<()> {
     bar.set_message(format!("{} experiment", s.name));
     let start = Instant::now();
     let results: Vec<PathResult> = pool.install(|| {
-        (0..settings.paths)
+        share
+            .clone()
             .into_par_iter()
             .map(|i| {
                 let r = problem.experiment_path(&settings, i);
@@ -72,6 +88,7 @@ pub fn run(args: Args) -> Result<()> {
         summary: &summary,
         wall,
         threads,
+        shard: shard.map(|sh| (sh, &whole_run)),
     };
     folder.replace_with(|temp| write_files(temp, &run))?;
     print_summary(&run, folder.path());
@@ -96,8 +113,13 @@ fn control_label(control: &Control) -> String {
     }
 }
 
-/// Writes every file of the run into `dir` (the temporary folder).
-fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
+/// The last component of `dir`, as text.
+fn file_name(dir: &Path) -> String {
+    dir.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+/// Writes every file of the run into `dir` (the temporary folder); a shard's also `shard.json`.
+pub fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let (s, settings, summary) = (run.scenario, run.settings, run.summary);
     let write = |name: &str, bytes: &[u8]| output::write_file("--out", &dir.join(name), bytes);
     let letter = fig1_table(summary, &settings.methods, Reading::Letter);
@@ -190,6 +212,19 @@ fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
     let html = html_report(&format!("flatsense: {} experiment", s.name), &command_line(), cores(), &tables, &svgs);
     write("report.html", html.as_bytes())?;
     write("summary.md", md.as_bytes())?;
+    write("results.csv", super::results_csv::results_csv(run).as_bytes())?;
+    if let Some((shard, whole_run)) = run.shard {
+        let file = ShardFile {
+            run: whole_run.clone(),
+            shard,
+            scenario_toml: run.scenario_toml.to_string(),
+            settings: settings.clone(),
+            wall_seconds: run.wall,
+            threads: run.threads,
+            paths: run.results.to_vec(),
+        };
+        write(SHARD_FILE, format!("{}\n", serde_json::to_string(&file)?).as_bytes())?;
+    }
     write("results.json", format!("{}\n", serde_json::to_string_pretty(&results_json(run))?).as_bytes())
 }
 
@@ -199,7 +234,7 @@ fn positions(run: &Run<'_>, r: &flatsense::experiment::MethodResult) -> Vec<[f64
 }
 
 /// The Fig. 1 table and a one-line account on stdout.
-fn print_summary(run: &Run<'_>, dir: &Path) {
+pub fn print_summary(run: &Run<'_>, dir: &Path) {
     let (header, rows) = fig1_table(run.summary, &run.settings.methods, Reading::Letter);
     crate::outln!("{}", markdown_table(&header, &rows).trim_end());
     crate::outln!(
