@@ -4,15 +4,8 @@
 //! Errors print their chain of causes and exit with code 2; an experiment in which every path
 //! failed exits with code 3 (its folder is still written: `results.json` holds the errors).
 
-mod commands;
-mod figures;
-mod output;
-mod plan_file;
-mod report;
-#[cfg(test)]
-mod testing;
-
 use clap::{Parser, Subcommand};
+use flatsense_cli::commands;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -189,8 +189,8 @@ fn scenario_show_parses_back_and_check_names_the_broken_field() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-const EXPERIMENT_FILES: [&str; 7] =
-    ["results.json", "summary.md", "fig1.svg", "fig1.png", "paths.svg", "paths.png", "report.html"];
+const EXPERIMENT_FILES: [&str; 8] =
+    ["results.json", "results.csv", "summary.md", "fig1.svg", "fig1.png", "paths.svg", "paths.png", "report.html"];
 
 fn experiment(scenario: &str, dir: &Path, extra: &[&str]) -> Value {
     let args = [&["experiment", scenario, "--paths", "2", "--runs", "2", "--out", path_str(dir)][..], extra].concat();

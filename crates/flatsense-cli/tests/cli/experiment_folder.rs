@@ -80,8 +80,8 @@ fn another_scenario_of_the_same_name_is_a_different_run() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-const EXPERIMENT_FILES: [&str; 7] =
-    ["fig1.png", "fig1.svg", "paths.png", "paths.svg", "report.html", "results.json", "summary.md"];
+const EXPERIMENT_FILES: [&str; 8] =
+    ["fig1.png", "fig1.svg", "paths.png", "paths.svg", "report.html", "results.csv", "results.json", "summary.md"];
 
 #[test]
 fn a_rerun_replaces_the_folder_whole_and_follows_no_link() {

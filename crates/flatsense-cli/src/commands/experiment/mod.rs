@@ -6,12 +6,14 @@ pub mod identity;
 mod merge;
 mod outcome;
 mod record;
-mod results_csv;
+pub mod results_csv;
 mod run;
 pub mod shard;
+mod study;
 mod tables;
 
 pub use args::Args;
 pub use merge::merge;
 pub use outcome::AllPathsFailed;
 pub use run::run;
+pub use study::Study;

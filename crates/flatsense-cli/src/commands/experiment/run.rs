@@ -3,23 +3,22 @@
 
 use super::Args;
 use super::args::{settings, threads};
-use super::identity::{check_folder, default_folder, run_identity, scenario_toml, sha256_hex};
+use super::identity::{check_folder, default_folder};
 use super::outcome::{all_paths_failed, time_limit_warning, time_limited_solves};
 use super::record::{Run, command_line, cores, results_json};
 use super::shard::{SHARD_FILE, Shard, ShardFile};
+use super::study::Study;
 use super::tables::{Cells, consistency_table, correlation_table, fig1_table, online_table, pairwise_table, panels};
 use crate::commands::load;
 use crate::figures::{PathSet, fig1, paths_figure};
 use crate::output::{self, OutputFolder};
 use crate::report::{Table, html_report, markdown_table};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use flatsense::estimate::{Control, EstimatorKind};
-use flatsense::experiment::{PathResult, Reading, summarize};
+use flatsense::experiment::Reading;
 use flatsense::problem::FINE_REFINEMENT;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::path::Path;
-use std::time::Instant;
 
 /// Runs the subcommand. Every check that can fail on the inputs (counts, threads, the output
 /// folder, its lock, the identity of a run already there) comes before the computation.
@@ -27,7 +26,6 @@ pub fn run(args: Args) -> Result<()> {
     let (s, problem) = load(&args.scenario)?;
     let settings = settings(&s, &args)?;
     let shard = args.shard.as_deref().map(|text| Shard::parse(text, settings.paths)).transpose()?;
-    let share = shard.map_or(0..settings.paths, |sh| sh.paths(settings.paths));
     let threads = threads(&args)?;
     // each worker thread holds one planner's work memory
     let field = if args.threads.is_some() { "--threads" } else { "horizon.step" };
@@ -45,58 +43,25 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     let folder = OutputFolder::claim("--out", &dir, create_parent)?;
-    let scenario_toml = scenario_toml(&s);
-    let scenario_hash = sha256_hex(&scenario_toml);
-    let whole_run = run_identity(&s, &settings, &scenario_hash);
-    let mut identity = whole_run.clone();
-    if let Some(sh) = shard {
-        identity["shard"] = serde_json::json!(sh.label());
-    }
+    let (_, identity, _, _) = Study::identities(&s, &settings, shard);
     check_folder("--out", &dir, &identity, args.force)?;
-    let pool =
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads")?;
-    let bar = ProgressBar::new(share.len() as u64);
+    let bar = ProgressBar::new(shard.map_or(settings.paths, |sh| sh.paths(settings.paths).len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} paths, {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
     bar.set_message(format!("{} experiment", s.name));
-    let start = Instant::now();
-    let results: Vec<PathResult> = pool.install(|| {
-        share
-            .clone()
-            .into_par_iter()
-            .map(|i| {
-                let r = problem.experiment_path(&settings, i);
-                bar.inc(1);
-                r
-            })
-            .collect()
-    });
+    let study = Study::compute(s, problem, settings, shard, threads, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(&results, &settings.methods, &settings.estimators);
-    let run = Run {
-        scenario: &s,
-        problem: &problem,
-        settings: &settings,
-        scenario_toml: &scenario_toml,
-        scenario_hash: &scenario_hash,
-        identity: &identity,
-        results: &results,
-        summary: &summary,
-        wall,
-        threads,
-        shard: shard.map(|sh| (sh, &whole_run)),
-    };
+    let run = study.view();
     folder.replace_with(|temp| write_files(temp, &run))?;
     print_summary(&run, folder.path());
-    let time_limited = time_limited_solves(&results);
+    let time_limited = time_limited_solves(&study.results);
     if time_limited > 0 {
         eprintln!("{}", time_limit_warning(time_limited));
     }
-    match all_paths_failed(&results) {
+    match all_paths_failed(&study.results) {
         Some(failed) => Err(failed.into()),
         None => Ok(()),
     }
