@@ -12,7 +12,7 @@ pub mod shard;
 mod study;
 mod tables;
 
-pub use args::Args;
+pub use args::{Args, settings, threads};
 pub use merge::merge;
 pub use outcome::AllPathsFailed;
 pub use run::run;
