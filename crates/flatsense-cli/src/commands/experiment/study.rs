@@ -2,11 +2,12 @@
 //! (`results.json`, `results.csv`, the tables and figures) is written. The command and the Python
 //! package compute and merge studies through it.
 
-use super::identity::{run_identity, scenario_toml, sha256_hex};
+use super::identity::{check_folder, run_identity, scenario_toml, sha256_hex};
 use super::record::{Run, results_json};
 use super::results_csv::{Cell, rows};
 use super::run::write_files;
 use super::shard::{Shard, ShardFile};
+use crate::output::OutputFolder;
 use anyhow::{Context, Result, bail};
 use flatsense::AnyProblem;
 use flatsense::experiment::{ExperimentSettings, PathResult, Summary, summarize};
@@ -197,5 +198,15 @@ impl Study {
     /// Writes the run's files (and a shard's `shard.json`) into the folder `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
         write_files(dir, &self.view())
+    }
+
+    /// Writes the run's folder at `dir` (given as `flag`) whole, as the command does: checked and
+    /// locked, refused when it holds another run unless `force`, filled aside and renamed into
+    /// place; its parent is created when `create_parent`.
+    pub fn write_folder(&self, flag: &str, dir: &Path, create_parent: bool, force: bool) -> Result<PathBuf> {
+        let folder = OutputFolder::claim(flag, dir, create_parent)?;
+        check_folder(flag, dir, &self.identity, force)?;
+        folder.replace_with(|temp| self.write(temp))?;
+        Ok(folder.path().to_path_buf())
     }
 }
