@@ -26,6 +26,15 @@ impl Table {
         self.rows += 1;
     }
 
+    /// The `rows x cols` table of the entries `entry(i, j)`.
+    pub fn from_fn(rows: usize, cols: usize, entry: impl Fn(usize, usize) -> f64) -> Self {
+        Self {
+            rows,
+            cols,
+            data: (0..rows).flat_map(|i| (0..cols).map(move |j| (i, j))).map(|(i, j)| entry(i, j)).collect(),
+        }
+    }
+
     /// The table of `rows`, each of `cols` entries (the rows of a validated plan or Gramian).
     pub fn of_rows(rows: &[Vec<f64>], cols: usize) -> Self {
         let mut table = Self::with_capacity(rows.len(), cols);

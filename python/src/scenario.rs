@@ -112,11 +112,8 @@ impl PyScenario {
     /// sensor).
     #[getter]
     fn markers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut table = Table::with_capacity(self.scenario.sensor.markers.len(), 2);
-        for marker in &self.scenario.sensor.markers {
-            table.push(*marker);
-        }
-        matrix(py, &table)
+        let markers = &self.scenario.sensor.markers;
+        matrix(py, &Table::from_fn(markers.len(), 2, |i, j| markers[i][j]))
     }
 
     /// The noise covariance `R` of one sample, `(p, p)` (m^2 for ranges and positions, rad^2
@@ -125,11 +122,7 @@ impl PyScenario {
     fn noise_covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p = self.scenario.sensor.measurements();
         let r = self.scenario.sensor.noise_covariance.to_matrix(p);
-        let mut table = Table::with_capacity(p, p);
-        for i in 0..p {
-            table.push(r.row(i).iter().copied());
-        }
-        matrix(py, &table)
+        matrix(py, &Table::from_fn(p, p, |i, j| r[(i, j)]))
     }
 
     /// Names of the state components `q`, in order (e.g. `["x", "y", "theta"]`).
@@ -166,11 +159,7 @@ impl PyScenario {
     #[getter]
     fn initial_covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p0 = self.scenario.initial_covariance();
-        let mut table = Table::with_capacity(p0.nrows(), p0.ncols());
-        for i in 0..p0.nrows() {
-            table.push(p0.row(i).iter().copied());
-        }
-        matrix(py, &table)
+        matrix(py, &Table::from_fn(p0.nrows(), p0.ncols(), |i, j| p0[(i, j)]))
     }
 
     /// The state bounds `{name: (lower, upper)}` (`bounds.state`; a component not listed is
