@@ -19,6 +19,6 @@ The classes are those of the Rust library, through the extension module
 ``flatsense plan --json`` and ``flatsense evaluate --json`` bit for bit (docs/python.md).
 """
 
-from ._flatsense import BUILTIN_NAMES, METHODS, Plan, Scenario, __version__
+from ._flatsense import BUILTIN_NAMES, METHODS, Plan, Results, Scenario, __version__, merge
 
-__all__ = ["BUILTIN_NAMES", "METHODS", "Plan", "Scenario", "__version__"]
+__all__ = ["BUILTIN_NAMES", "METHODS", "Plan", "Results", "Scenario", "__version__", "merge"]

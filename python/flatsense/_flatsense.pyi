@@ -100,6 +100,42 @@ class Plan:
     def trajectory(self) -> Trajectory:
         """The plan at the half-step samples."""
 
+class Results:
+    """An experiment's results (or one shard's): the content of ``results.json`` and ``results.csv``."""
+
+    @property
+    def summary(self) -> Dict[str, Dict[str, Dict[str, float]]]:
+        """Per method, per metric key: ``{"mean", "std", "count"}``."""
+    @property
+    def comparisons(self) -> List[Dict[str, object]]:
+        """``[{"a", "b", "metric", "estimator", "improvement_percent", "p_value"}]``."""
+    @property
+    def paths(self) -> List[Dict[str, object]]:
+        """Per path: ``{"index", "error", "methods": {method: {metric: value, estimator: {...}}}}``."""
+    @property
+    def correlations(self) -> List[Dict[str, object]]:
+        """Spearman's rho of each Gramian's ``lambda_min`` against each filter's information."""
+    @property
+    def online(self) -> Optional[Dict[str, object]]:
+        """The online variants' replan latency, or ``None`` without them."""
+    @property
+    def shard(self) -> Optional[Tuple[int, int]]:
+        """``(i, n)`` for a shard's results."""
+    @property
+    def wall_seconds(self) -> float:
+        """Wall time of the computation, s (a merge: the shards' sum)."""
+    def to_dict(self) -> Dict[str, object]:
+        """The whole ``results.json``."""
+    def to_records(self) -> List[Dict[str, Union[float, int, bool, str, None]]]:
+        """The rows of ``results.csv`` as flat dicts (``pandas.DataFrame(records)``)."""
+    def write(self, out: Union[str, "os.PathLike[str]"], force: bool = False) -> "os.PathLike[str]":
+        """Writes the run's folder as ``flatsense experiment --out`` does (a shard's with ``shard.json``)."""
+
+def merge(
+    out: Union[str, "os.PathLike[str]"], dirs: List[Union[str, "os.PathLike[str]"]], force: bool = False
+) -> Results:
+    """Combines shard folders into the folder one run would have written (``flatsense merge``)."""
+
 class Scenario:
     """A validated scenario with its Problem 1."""
 
@@ -190,3 +226,18 @@ class Scenario:
         """Every method's Gramian and the constraints along a path."""
     def trajectory(self, control_points: ArrayLike) -> Trajectory:
         """A path at the half-step samples."""
+    def experiment(
+        self,
+        paths: Optional[int] = None,
+        runs: Optional[int] = None,
+        seed: Optional[int] = None,
+        methods: Optional[List[str]] = None,
+        estimators: Optional[List[str]] = None,
+        truth: Optional[str] = None,
+        control: Optional[str] = None,
+        online: bool = False,
+        replan_every: Optional[int] = None,
+        threads: Optional[int] = None,
+        shard: Optional[Tuple[int, int]] = None,
+    ) -> Results:
+        """The Monte-Carlo study of ``flatsense experiment`` (the GIL released while it runs)."""

@@ -54,6 +54,33 @@ pub fn seed(value: &Bound<'_, PyAny>) -> PyResult<u64> {
     }
 }
 
+/// A count: a non-negative integer (a Python `int` or a numpy integer, not a `bool`).
+pub fn count(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
+    let expected = || PyValueError::new_err(format!("{argument}: expected a non-negative integer, got {value}"));
+    if value.is_instance_of::<PyBool>() {
+        return Err(expected());
+    }
+    value.extract::<usize>().map_err(|_| expected())
+}
+
+/// A `bool` argument.
+pub fn flag(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<bool> {
+    value
+        .cast::<PyBool>()
+        .map(|b| b.is_true())
+        .map_err(|_| PyValueError::new_err(format!("{argument}: expected True or False, got {}", type_name(value))))
+}
+
+/// A list of names: a sequence of `str` (a lone `str` is one name).
+pub fn names(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Vec<String>> {
+    if let Ok(one) = value.extract::<String>() {
+        return Ok(vec![one]);
+    }
+    value
+        .extract::<Vec<String>>()
+        .map_err(|_| PyValueError::new_err(format!("{argument}: expected a list of names, got {}", type_name(value))))
+}
+
 /// All `L` control points, from an array-like of shape `(L, k)` of real numbers (`float64`, or
 /// another float or integer dtype, converted). The count, the width and the values are the
 /// library's to check (`Problem::control_points`), with the messages `flatsense` prints.

@@ -8,6 +8,7 @@
 //! - `scenario`: the `Scenario` class (loading, TOML, the main fields, plan, evaluate, trajectory);
 //! - `plan`: the `Plan` class, the outcome of `Scenario.plan`;
 //! - `evaluation`: the dict of `Scenario.evaluate`;
+//! - `experiment`: `Scenario.experiment`, the `Results` class and `merge` (the command's code);
 //! - `trajectory`: the states and inputs of a path at the half-step samples;
 //! - `arguments`: Python arguments in (names, seeds, control points), checked;
 //! - `arrays`: numpy arrays out;
@@ -17,6 +18,7 @@ mod arguments;
 mod arrays;
 mod errors;
 mod evaluation;
+mod experiment;
 mod plan;
 mod scenario;
 mod trajectory;
@@ -30,6 +32,8 @@ use pyo3::prelude::*;
 fn _flatsense(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<plan::PyPlan>()?;
+    m.add_class::<experiment::PyResults>()?;
+    m.add_function(wrap_pyfunction!(experiment::merge, m)?)?;
     m.add("BUILTIN_NAMES", BUILTIN_NAMES.to_vec())?;
     m.add("METHODS", Method::ALL.map(Method::name).to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -6,6 +6,7 @@ use crate::arguments;
 use crate::arrays::{Table, matrix, vector};
 use crate::errors::{argument_error, detached, problem_error, scenario_error, value_error};
 use crate::evaluation::evaluation_dict;
+use crate::experiment::{ExperimentArguments, PyResults, run_experiment};
 use crate::plan::PyPlan;
 use crate::trajectory::{sample, samples_dict};
 use flatsense::scenario::{RobotConfig, Scenario};
@@ -329,8 +330,22 @@ impl PyScenario {
         samples_dict(py, &samples.map_err(|e| argument_error("control_points", &e))?)
     }
 
-    // `experiment(...)`, the Monte-Carlo study of `flatsense experiment`, belongs here, once the
-    // building of results.json is shared between the command and this module.
+    /// Runs the Monte-Carlo study of `flatsense experiment <scenario>` with the same defaults
+    /// and checks (every argument left `None` takes the scenario's value) and returns its
+    /// `Results`: the content of `results.json` and `results.csv`. `methods` and `estimators`
+    /// are lists of names; `truth` is `on_plan` or `perturbed`, `control` `open_loop` or
+    /// `tracking`; `online=True` adds the online variant of every plan (`replan_every` steps;
+    /// needs `control="tracking"`); `shard=(i, n)` computes only the `i`-th of `n` shares of the
+    /// paths (write each with `Results.write` and combine them with `flatsense.merge`);
+    /// `threads` worker threads (default: every core; the results do not depend on it). The GIL
+    /// is released while it runs. Raises `ValueError` with the command's message.
+    #[pyo3(signature = (**options))]
+    #[pyo3(text_signature = "(self, paths=None, runs=None, seed=None, methods=None, estimators=None, truth=None, \
+                             control=None, online=False, replan_every=None, threads=None, shard=None)")]
+    fn experiment(&self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyResults> {
+        let given = ExperimentArguments::from_options(options)?;
+        run_experiment(py, &self.scenario, &self.problem, given)
+    }
 
     fn __repr__(&self) -> String {
         let s = &self.scenario;

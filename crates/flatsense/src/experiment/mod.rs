@@ -2,8 +2,8 @@
 
 pub mod correlation;
 mod metrics;
-pub(crate) mod nan_as_null;
 pub mod monte_carlo;
+pub(crate) mod nan_as_null;
 mod online_variant;
 mod path_method;
 mod rank_sum;
