@@ -4,7 +4,7 @@
 //! run, and bad inputs that exit with code 2, without a panic and without leaving a file behind.
 //! One file: every subcommand's contract, read side by side.
 
-use crate::common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir};
+use crate::common::{failure, flatsense, one_object, path_str, stdout, success, temp_dir, without_timing};
 use flatsense::scenario::Scenario;
 use serde_json::Value;
 use std::path::Path;
@@ -320,27 +320,6 @@ fn a_tracking_experiment_reports_its_law_tracking_errors_and_correlations() {
     let summary = std::fs::read_to_string(dir.join("summary.md")).expect("summary.md");
     assert!(summary.contains("control tracking (poles -1, -2)") && summary.contains("Spearman"), "{summary}");
     let _ = std::fs::remove_dir_all(dir);
-}
-
-/// `value` without its timing fields: the keys `solve_seconds`, `wall_seconds`, `threads` and
-/// `command` at any depth, and the comparisons of `solve_seconds`.
-fn without_timing(value: &Value) -> Value {
-    match value {
-        Value::Object(map) => Value::Object(
-            map.iter()
-                .filter(|(k, _)| !["solve_seconds", "wall_seconds", "threads", "command"].contains(&k.as_str()))
-                .map(|(k, v)| (k.clone(), without_timing(v)))
-                .collect(),
-        ),
-        Value::Array(items) => Value::Array(
-            items
-                .iter()
-                .filter(|v| v.get("metric") != Some(&Value::from("solve_seconds")))
-                .map(without_timing)
-                .collect(),
-        ),
-        other => other.clone(),
-    }
 }
 
 #[test]

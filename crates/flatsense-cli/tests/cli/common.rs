@@ -134,3 +134,24 @@ pub fn make_read_only(path: &Path) -> bool {
     let _ = std::fs::remove_file(probe);
     !writable
 }
+
+/// `value` without its timing fields: the keys `solve_seconds`, `wall_seconds`, `threads` and
+/// `command` at any depth, and the comparisons of `solve_seconds`.
+pub fn without_timing(value: &Value) -> Value {
+    match value {
+        Value::Object(map) => Value::Object(
+            map.iter()
+                .filter(|(k, _)| !["solve_seconds", "wall_seconds", "threads", "command"].contains(&k.as_str()))
+                .map(|(k, v)| (k.clone(), without_timing(v)))
+                .collect(),
+        ),
+        Value::Array(items) => Value::Array(
+            items
+                .iter()
+                .filter(|v| v.get("metric") != Some(&Value::from("solve_seconds")))
+                .map(without_timing)
+                .collect(),
+        ),
+        other => other.clone(),
+    }
+}

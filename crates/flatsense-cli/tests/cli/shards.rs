@@ -2,29 +2,9 @@
 //! folder one run writes (timings aside); shards of different runs, a missing or repeated shard
 //! and bad `--shard` values are refused without writing anything.
 
-use crate::common::{failure, path_str, success, temp_dir};
+use crate::common::{failure, path_str, success, temp_dir, without_timing};
 use serde_json::Value;
 use std::path::Path;
-
-/// `value` without its timing fields (at any depth) and the comparisons of `solve_seconds`.
-fn without_timing(value: &Value) -> Value {
-    match value {
-        Value::Object(map) => Value::Object(
-            map.iter()
-                .filter(|(k, _)| !["solve_seconds", "wall_seconds", "threads", "command"].contains(&k.as_str()))
-                .map(|(k, v)| (k.clone(), without_timing(v)))
-                .collect(),
-        ),
-        Value::Array(items) => Value::Array(
-            items
-                .iter()
-                .filter(|v| v.get("metric") != Some(&Value::from("solve_seconds")))
-                .map(without_timing)
-                .collect(),
-        ),
-        other => other.clone(),
-    }
-}
 
 fn results(dir: &Path) -> Value {
     let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");

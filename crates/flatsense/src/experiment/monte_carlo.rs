@@ -256,14 +256,7 @@ fn estimate_runs<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    let info = &problem.info;
-    let setup = match FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior) {
-        Ok(setup) => setup,
-        Err(e) => {
-            message.get_or_insert(format!("{kind}: {e}"));
-            return None;
-        }
-    };
+    let setup = filter_setup(problem, kind, message)?;
     let plan_end = problem.model.pose_of_state(&traj.state[traj.last()]);
     let mut tally = RunTally::new(kind, settings.runs);
     for run in 0..settings.runs {
@@ -290,4 +283,22 @@ where
         tally.record(&problem.model, finished, message);
     }
     tally.finish(None)
+}
+
+/// The filters' setup from `problem`'s information; why it cannot be built is noted in
+/// `message` for `kind`.
+pub(crate) fn filter_setup<'p, M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &'p Problem<M, N, K, NE, S>,
+    kind: EstimatorKind,
+    message: &mut Option<String>,
+) -> Option<FilterSetup<'p, M, N, NE, S>>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let info = &problem.info;
+    FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior)
+        .map_err(|e| {
+            message.get_or_insert(format!("{kind}: {e}"));
+        })
+        .ok()
 }

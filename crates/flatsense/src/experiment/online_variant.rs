@@ -8,8 +8,8 @@
 //! wall times are recorded, the latency an online robot would see.
 
 use super::metrics::{EstimatorMetrics, FinishedRun, ReplanTally, RunTally};
-use super::monte_carlo::{ExperimentSettings, MethodResult, PathPlan, run_rng};
-use crate::estimate::{Control, EstimatorKind, FilterSetup, TrackingLaw};
+use super::monte_carlo::{ExperimentSettings, MethodResult, PathPlan, filter_setup, run_rng};
+use crate::estimate::{Control, EstimatorKind, TrackingLaw};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::online::{DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL, OnlineSettings, Start, closed_loop};
@@ -103,14 +103,7 @@ where
     M: FlatSystem<N, K, NE>,
     S: Sensor + Clone,
 {
-    let info = &problem.info;
-    let setup = match FilterSetup::from_information(&problem.model, &info.sensor, &info.prior, &info.extended_prior) {
-        Ok(setup) => setup,
-        Err(e) => {
-            message.get_or_insert(format!("{kind}: {e}"));
-            return None;
-        }
-    };
+    let setup = filter_setup(problem, kind, message)?;
     let online = OnlineSettings {
         method,
         replan_every: settings.online.replan_every,
