@@ -67,3 +67,10 @@ fn panic_error(payload: &(dyn Any + Send)) -> PyErr {
         .unwrap_or_else(|| "a panic without a message".to_string());
     PyRuntimeError::new_err(format!("internal error in flatsense (a bug; please report it): {message}"))
 }
+
+/// Panics inside the library's boundary (`detached`), without the GIL: the tests' check that a
+/// panic reaches Python as `RuntimeError` and the interpreter goes on. Not part of the API.
+#[pyfunction]
+pub fn _panic_inside(py: Python<'_>, message: String) -> PyResult<()> {
+    detached(py, move || -> () { panic!("{message}") })
+}

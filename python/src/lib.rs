@@ -34,6 +34,7 @@ fn _flatsense(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::PyPlan>()?;
     m.add_class::<experiment::PyResults>()?;
     m.add_function(wrap_pyfunction!(experiment::merge, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::_panic_inside, m)?)?;
     m.add("BUILTIN_NAMES", BUILTIN_NAMES.to_vec())?;
     m.add("METHODS", Method::ALL.map(Method::name).to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -5,6 +5,8 @@ import sys
 import threading
 import time
 
+import pytest
+
 import flatsense
 from compare import REPO
 
@@ -57,6 +59,8 @@ def test_threads_plan_the_same_paths_as_one_thread():
 # evaluate, trajectory and plan; prints "ok N" when every one returned or raised ValueError.
 FUZZ = r"""
 import numpy as np
+import pytest
+
 import flatsense
 
 rng = np.random.default_rng(12345)
@@ -107,3 +111,12 @@ def test_no_input_crashes_the_interpreter():
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.split() == ["ok", str(3 * 3 * 60)], done.stdout
     assert "panicked" not in done.stderr, done.stderr[-3000:]
+
+
+def test_a_panic_reaches_python_as_a_runtime_error():
+    from flatsense import _flatsense
+
+    with pytest.raises(RuntimeError, match="internal error in flatsense.*deliberate"):
+        _flatsense._panic_inside("deliberate")
+    # the interpreter and the module go on
+    assert flatsense.Scenario.load("unicycle").name == "unicycle"
