@@ -48,16 +48,16 @@ pub struct Args {
     pub force: bool,
 }
 
-/// The settings of the run: the scenario's `[online]` and `[execution]`, the flags given.
-fn settings(s: &Scenario, args: &Args, steps: usize, control_points: usize) -> Result<OnlineSettings> {
-    let method: Method = args.method.parse().context("--method")?;
-    let replan_every = args.replan_every.unwrap_or(s.online.replan_every);
-    let field = if args.replan_every.is_some() { "--replan-every" } else { "online.replan_every" };
-    if replan_every == 0 {
+/// The replan period: `--replan-every` (else `online.replan_every`), at least one step and at most
+/// the horizon, on a horizon with at least as many steps as the spline has control points.
+pub fn replan_period(s: &Scenario, flag: Option<usize>, steps: usize, control_points: usize) -> Result<usize> {
+    let every = flag.unwrap_or(s.online.replan_every);
+    let field = if flag.is_some() { "--replan-every" } else { "online.replan_every" };
+    if every == 0 {
         bail!("{field} = 0: replanning needs a period of at least one step");
     }
-    if replan_every > steps {
-        bail!("{field} = {replan_every} is longer than the horizon ({steps} steps)");
+    if every > steps {
+        bail!("{field} = {every} is longer than the horizon ({steps} steps)");
     }
     if steps < control_points {
         bail!(
@@ -65,6 +65,13 @@ fn settings(s: &Scenario, args: &Args, steps: usize, control_points: usize) -> R
              spline's {control_points} control points (spline.control_points)"
         );
     }
+    Ok(every)
+}
+
+/// The settings of the run: the scenario's `[online]` and `[execution]`, the flags given.
+fn settings(s: &Scenario, args: &Args, steps: usize, control_points: usize) -> Result<OnlineSettings> {
+    let method: Method = args.method.parse().context("--method")?;
+    let replan_every = replan_period(s, args.replan_every, steps, control_points)?;
     let Control::Tracking(law) = s.control_as(ControlProtocol::Tracking)? else {
         bail!("execution.poles: no tracking law");
     };

@@ -127,22 +127,7 @@ fn online_variants(s: &Scenario, args: &Args, settings: &mut ExperimentSettings)
     if plans.is_empty() {
         bail!("--online: no plan to replan among the methods (only random)");
     }
-    let steps = s.steps();
-    let every = args.replan_every.unwrap_or(s.online.replan_every);
-    let field = if args.replan_every.is_some() { "--replan-every" } else { "online.replan_every" };
-    if every == 0 {
-        bail!("{field} = 0: replanning needs a period of at least one step");
-    }
-    if every > steps {
-        bail!("{field} = {every} is longer than the horizon ({steps} steps)");
-    }
-    let control_points = s.spline.control_points;
-    if steps < control_points {
-        bail!(
-            "horizon.duration / horizon.step = {steps} steps: an online run needs at least as many steps as the \
-             spline's {control_points} control points (spline.control_points)"
-        );
-    }
+    let every = crate::commands::online::replan_period(s, args.replan_every, s.steps(), s.spline.control_points)?;
     settings.online.replan_every = every;
     settings.methods.extend(plans);
     Ok(())
