@@ -11,7 +11,7 @@ use crate::horizon::Horizon;
 use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
 use crate::plan::decision::Pinning;
-use crate::plan::{Decision, Evaluator, InitialGuess, NloptSolver, initial_decision, solve};
+use crate::plan::{Decision, Evaluator, InitialGuess, NloptSolver, Status, initial_decision, optimise};
 use crate::problem::{FEASIBILITY_TOLERANCE, Problem, SolverConfig};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
@@ -149,6 +149,28 @@ where
     Ok(x)
 }
 
+/// The first bound of the state box that `q` lies outside of (beyond the feasibility
+/// tolerance), as a message naming it, the value and the bound.
+pub(crate) fn outside_state_box<M, S, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
+    q: &SVector<f64, N>,
+) -> Option<String>
+where
+    M: FlatSystem<N, K, NE>,
+{
+    problem.state_bounds.iter().find_map(|&(c, lo, hi)| {
+        let name = &problem.model.state_names()[c];
+        let value = q[c];
+        if value < lo - FEASIBILITY_TOLERANCE {
+            Some(format!("the estimate's {name} = {value} lies below bounds.state.{name}'s lower bound {lo}"))
+        } else if value > hi + FEASIBILITY_TOLERANCE {
+            Some(format!("the estimate's {name} = {value} lies above bounds.state.{name}'s upper bound {hi}"))
+        } else {
+            None
+        }
+    })
+}
+
 /// `||G||_mu` of `method` at `x` if the path is feasible there (`None` otherwise).
 pub(crate) fn feasible_objective<M, S, const N: usize, const K: usize, const NE: usize>(
     evaluator: &mut Evaluator<'_, M, N, K, NE, S>,
@@ -230,13 +252,20 @@ where
             max_seconds: settings.max_replan_seconds,
             ftol_rel: settings.replan_ftol_rel,
         };
+        if let Some(message) = outside_state_box(problem, &start.q_hat) {
+            // every path of the replan starts at the estimate: none is feasible
+            record.status = Status::Infeasible.name().to_string();
+            record.decision = ReplanDecision::Infeasible;
+            record.message = Some(message);
+            return Ok(None);
+        }
         let replan = replan_problem(problem, &start)?;
         let decision = Decision::new(&replan);
         let x0 = warm_start(&replan, &decision, &plan.traj, i - plan.first_step)?;
         let mut evaluator = Evaluator::new(&replan, settings.method);
         record.objective_before = feasible_objective(&mut evaluator, &x0).unwrap_or(f64::NAN);
         let solver = NloptSolver { settings: replan.solver.clone() };
-        let outcome = solve(&replan, settings.method, &solver, &x0);
+        let outcome = optimise(&replan, settings.method, &solver, &x0);
         if settings.compare_cold {
             let cold_clock = Instant::now();
             record.cold = Some(cold_solve(&replan, settings, problem.solver.max_seconds, i));
@@ -255,7 +284,8 @@ where
             record.decision = ReplanDecision::NotBetter;
             return Ok(None);
         }
-        let points = replan.control_points(&outcome.control_points)?;
+        let mut points = Vec::new();
+        decision.control_points(&replan, &outcome.x, &mut points);
         let mut traj = Trajectory::new();
         replan.sampler().sample(&replan.model, &points, &mut traj)?;
         record.decision = ReplanDecision::Applied;
@@ -289,7 +319,7 @@ where
     let solver = NloptSolver { settings: SolverConfig { rescue_stalls: true, max_seconds, ..replan.solver.clone() } };
     match initial_decision(replan, InitialGuess::Random { seed: settings.seed, index: i as u64 }) {
         Ok(x0) => {
-            let outcome = solve(replan, settings.method, &solver, &x0);
+            let outcome = optimise(replan, settings.method, &solver, &x0);
             let feasible = outcome.max_violation <= FEASIBILITY_TOLERANCE && outcome.objective.is_finite();
             ColdSolve {
                 wall_ms: clock.elapsed().as_secs_f64() * 1e3,
@@ -346,6 +376,24 @@ mod tests {
         let (old, new) = (traj.positions(), refit.positions());
         let error = new.iter().zip(&old[i..]).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
         (error, replan.initial_mismatch(&refit))
+    }
+
+    #[test]
+    fn an_estimate_outside_the_state_box_is_named_before_any_solve() {
+        let (problem, traj) = quadrotor_example();
+        let mut q = traj.state[40];
+        assert_eq!(outside_state_box(&problem, &q), None, "the plan's own state lies inside the box");
+        q[0] = 15.25; // bounds.state.x = [0, 15]
+        let message = outside_state_box(&problem, &q).expect("x above its bound");
+        assert!(
+            message.contains("bounds.state.x") && message.contains("15.25") && message.contains("upper"),
+            "{message}"
+        );
+        q[0] = 15.0 + 0.5 * FEASIBILITY_TOLERANCE;
+        assert_eq!(outside_state_box(&problem, &q), None, "within the feasibility tolerance");
+        q[1] = -0.5;
+        let message = outside_state_box(&problem, &q).expect("y below its bound");
+        assert!(message.contains("bounds.state.y") && message.contains("lower"), "{message}");
     }
 
     #[test]

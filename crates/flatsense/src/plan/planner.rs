@@ -81,18 +81,7 @@ where
 {
     let mut evaluator = Evaluator::new(problem, method);
     let initial_guess = rows(&evaluator.control_points(x0));
-    let handling = problem.solver.constraint_rows;
-    let mut nlp = ProblemNlp::new(&mut evaluator).screened(handling == ConstraintRows::Screened);
-    if let Some(observer) = observer {
-        nlp = nlp.observed(observer);
-    }
-    let outcome: SolveOutcome = match handling {
-        ConstraintRows::Screened | ConstraintRows::All => solver.solve(&mut nlp, x0),
-        ConstraintRows::Blocks => {
-            let blocks = problem.solver_blocks();
-            solver.solve(&mut BlockMaxima::new(&mut nlp, blocks), x0)
-        }
-    };
+    let outcome = optimise_with(&mut evaluator, solver, x0, observer);
     let control_points = rows(&evaluator.control_points(&outcome.x));
     let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
     // spectra at the plan (the exact Gramian too)
@@ -118,6 +107,45 @@ where
         control_points,
         initial_guess,
         message: outcome.message,
+    }
+}
+
+/// The solver's run alone: maximises `||G_c||_mu` of `method` from `x0` as [`solve`] does, without
+/// the analysis of the plan (its spectra, the finer grid of [`Problem::check_between_samples`]),
+/// which costs about as much as ten evaluations: what a replan, which needs only the point, its
+/// objective and its feasibility on the samples, runs.
+pub fn optimise<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    problem: &Problem<M, N, K, NE, S>,
+    method: Method,
+    solver: &dyn NlpSolver,
+    x0: &[f64],
+) -> SolveOutcome
+where
+    M: FlatSystem<N, K, NE>,
+{
+    optimise_with(&mut Evaluator::new(problem, method), solver, x0, None)
+}
+
+/// The solver on `evaluator`'s problem, handed the constraint rows as
+/// `problem.solver.constraint_rows` says.
+fn optimise_with<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    evaluator: &mut Evaluator<'_, M, N, K, NE, S>,
+    solver: &dyn NlpSolver,
+    x0: &[f64],
+    observer: Option<&mut dyn Observe>,
+) -> SolveOutcome
+where
+    M: FlatSystem<N, K, NE>,
+{
+    let problem = evaluator.problem();
+    let handling = problem.solver.constraint_rows;
+    let mut nlp = ProblemNlp::new(evaluator).screened(handling == ConstraintRows::Screened);
+    if let Some(observer) = observer {
+        nlp = nlp.observed(observer);
+    }
+    match handling {
+        ConstraintRows::Screened | ConstraintRows::All => solver.solve(&mut nlp, x0),
+        ConstraintRows::Blocks => solver.solve(&mut BlockMaxima::new(&mut nlp, problem.solver_blocks()), x0),
     }
 }
 

@@ -372,3 +372,30 @@ fn plans_are_checked_between_their_samples() {
     let o = flatsense::plan::plan(&problem, Method::As, InitialGuess::Random { seed: 1, index: 0 }).expect("a plan");
     assert!(o.between_samples.is_ok(), "{:?}", o.between_samples);
 }
+
+/// `optimise` (the solver alone, what a replan runs) ends where `solve` does: the same point,
+/// objective, status and evaluations, on both constraint-row handlings.
+fn optimise_matches_solve<M, const N: usize, const K: usize, const NE: usize>(
+    case: &str,
+    problem: &Problem<M, N, K, NE>,
+) where
+    M: FlatSystem<N, K, NE>,
+{
+    let solver = NloptSolver { settings: problem.solver.clone() };
+    for method in [Method::As, Method::AsFl] {
+        let x0 = initial_decision(problem, InitialGuess::Random { seed: 3, index: 1 }).expect("a random start");
+        let full = solve(problem, method, &solver, &x0);
+        let bare = flatsense::plan::optimise(problem, method, &solver, &x0);
+        let label = format!("{case} {method}");
+        assert_eq!(bare.x, full.x, "{label}: the point");
+        assert_eq!(bare.objective.to_bits(), full.objective.to_bits(), "{label}: the objective");
+        assert_eq!((bare.status, bare.evaluations), (full.status, full.evaluations), "{label}");
+        assert_eq!(bare.max_violation.to_bits(), full.max_violation.to_bits(), "{label}: the violation");
+    }
+}
+
+#[test]
+fn the_solver_alone_ends_where_a_solve_does() {
+    optimise_matches_solve("unicycle", &unicycle_problem());
+    optimise_matches_solve("quadrotor", &quadrotor_problem());
+}
