@@ -11,7 +11,7 @@ use crate::horizon::Horizon;
 use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
 use crate::plan::decision::Pinning;
-use crate::plan::{Decision, Evaluator, InitialGuess, NloptSolver, Status, initial_decision, optimise};
+use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, optimise};
 use crate::problem::{FEASIBILITY_TOLERANCE, Problem, SolverConfig};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
@@ -171,20 +171,6 @@ where
     })
 }
 
-/// `||G||_mu` of `method` at `x` if the path is feasible there (`None` otherwise).
-pub(crate) fn feasible_objective<M, S, const N: usize, const K: usize, const NE: usize>(
-    evaluator: &mut Evaluator<'_, M, N, K, NE, S>,
-    x: &[f64],
-) -> Option<f64>
-where
-    M: FlatSystem<N, K, NE>,
-    S: Sensor,
-{
-    let spectrum = evaluator.evaluate(x).ok()?;
-    let violation = evaluator.constraints().iter().fold(0.0f64, |m, g| m.max(*g));
-    (violation <= FEASIBILITY_TOLERANCE && spectrum.mu_norm.is_finite()).then_some(spectrum.mu_norm)
-}
-
 /// The extras block `(P_e)_{N.., N..}` of the covariance whose information is `extended_prior`.
 pub(crate) fn extension_covariance<const N: usize, const NE: usize>(
     extended_prior: &SMatrix<f64, NE, NE>,
@@ -262,8 +248,6 @@ where
         let replan = replan_problem(problem, &start)?;
         let decision = Decision::new(&replan);
         let x0 = warm_start(&replan, &decision, &plan.traj, i - plan.first_step)?;
-        let mut evaluator = Evaluator::new(&replan, settings.method);
-        record.objective_before = feasible_objective(&mut evaluator, &x0).unwrap_or(f64::NAN);
         let solver = NloptSolver { settings: replan.solver.clone() };
         let outcome = optimise(&replan, settings.method, &solver, &x0);
         if settings.compare_cold {
@@ -271,6 +255,8 @@ where
             record.cold = Some(cold_solve(&replan, settings, problem.solver.max_seconds, i));
             cold_time = cold_clock.elapsed();
         }
+        // the solver's own evaluation of the warm start, feasible or not
+        record.objective_before = outcome.start_objective.unwrap_or(f64::NAN);
         record.evaluations = outcome.evaluations;
         record.status = outcome.status.name().to_string();
         record.message = outcome.message.clone();

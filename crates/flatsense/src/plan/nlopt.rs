@@ -93,6 +93,7 @@ impl NlpSolver for NloptSolver {
             self.rescue(nlp, f0, &mut best, &mut working, &mut budget);
         }
         let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));
+        best.start_objective = floor.map(|(f, _)| f);
         if let Some((f, violation)) = floor
             && (best.objective < f || best.objective.is_nan())
         {
@@ -341,6 +342,7 @@ impl NloptSolver {
             objective,
             max_violation,
             evaluations: cache.evaluations,
+            start_objective: None,
             seconds: start.elapsed().as_secs_f64(),
             message: cache.message,
         };
@@ -356,6 +358,7 @@ fn skipped(x: &[f64], limit: Status) -> Attempt {
         objective: f64::NAN,
         max_violation: f64::NAN,
         evaluations: 0,
+        start_objective: None,
         seconds: 0.0,
         message: None,
     };

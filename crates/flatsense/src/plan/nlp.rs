@@ -79,6 +79,9 @@ pub struct SolveOutcome {
     pub max_violation: f64,
     /// objective evaluations used
     pub evaluations: usize,
+    /// `f` at the start (clamped to the bounds) when it is feasible (`None`: infeasible, or it
+    /// could not be evaluated)
+    pub start_objective: Option<f64>,
     /// wall time, s
     pub seconds: f64,
     /// the last evaluation error, if any
