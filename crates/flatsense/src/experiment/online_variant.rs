@@ -12,7 +12,9 @@ use super::monte_carlo::{ExperimentSettings, MethodResult, PathPlan, filter_setu
 use crate::estimate::{Control, EstimatorKind, TrackingLaw};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
-use crate::online::{DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL, OnlineSettings, Start, closed_loop};
+use crate::online::{
+    DEFAULT_MAX_REPLAN_EVALUATIONS, DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL, OnlineSettings, Start, closed_loop,
+};
 use crate::problem::Problem;
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
@@ -25,11 +27,22 @@ pub struct OnlineVariants {
     pub replan_every: usize,
     /// the relative tolerance on the objective of a replan's solve
     pub replan_ftol_rel: f64,
+    /// the most objective evaluations of one replan
+    #[serde(default = "default_max_replan_evaluations")]
+    pub max_replan_evaluations: usize,
+}
+
+fn default_max_replan_evaluations() -> usize {
+    DEFAULT_MAX_REPLAN_EVALUATIONS
 }
 
 impl Default for OnlineVariants {
     fn default() -> Self {
-        OnlineVariants { replan_every: DEFAULT_REPLAN_EVERY, replan_ftol_rel: DEFAULT_REPLAN_FTOL_REL }
+        OnlineVariants {
+            replan_every: DEFAULT_REPLAN_EVERY,
+            replan_ftol_rel: DEFAULT_REPLAN_FTOL_REL,
+            max_replan_evaluations: DEFAULT_MAX_REPLAN_EVALUATIONS,
+        }
     }
 }
 
@@ -109,6 +122,7 @@ where
         replan_every: settings.online.replan_every,
         max_replan_seconds: f64::INFINITY,
         replan_ftol_rel: settings.online.replan_ftol_rel,
+        max_replan_evaluations: settings.online.max_replan_evaluations,
         estimator: kind,
         law: law.clone(),
         truth: settings.truth,

@@ -30,6 +30,11 @@ use nalgebra::SVector;
 pub const DEFAULT_REPLAN_EVERY: usize = 5;
 /// Default budget of one replan, ms.
 pub const DEFAULT_MAX_REPLAN_MS: f64 = 20.0;
+/// Default most objective evaluations of one replan: the deterministic bound of its latency
+/// (a warm start near its optimum converges in ~10-25; the tail that needs more, restoring the
+/// feasibility of an estimate far from the plan, rarely ends better than the plan it would
+/// replace). Measured in docs/decisions.md, "Online replan budget".
+pub const DEFAULT_MAX_REPLAN_EVALUATIONS: usize = 50;
 /// Default relative tolerance on the objective of a replan: a replan's precision needs to last
 /// only until the next one.
 pub const DEFAULT_REPLAN_FTOL_REL: f64 = 1e-4;
@@ -45,6 +50,9 @@ pub struct OnlineSettings {
     pub max_replan_seconds: f64,
     /// the relative tolerance on the objective of a replan's solve
     pub replan_ftol_rel: f64,
+    /// the most objective evaluations of one replan (the scenario's `solver.max_evaluations` if
+    /// smaller)
+    pub max_replan_evaluations: usize,
     /// the filter whose estimate the law tracks and the replans start from
     pub estimator: EstimatorKind,
     /// the tracking law

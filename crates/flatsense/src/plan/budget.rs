@@ -7,7 +7,8 @@ use std::time::{Duration, Instant};
 
 /// The share of a solve's evaluations one NLopt run (a screening round) may use, so that a first
 /// run that wanders cannot starve the fallback runs that exist to rescue it (with the default
-/// `solver.max_evaluations = 1000`, 300 per run).
+/// `solver.max_evaluations = 1000`, 300 per run); a solve without them
+/// (`SolverConfig::rescue_stalls` false, as a replan) gives a run all of it.
 const RUN_SHARE: f64 = 0.3;
 
 /// What is left of a solve's limits (`solver.max_evaluations`, `solver.max_seconds`): every
@@ -28,7 +29,10 @@ impl Budget {
     pub(super) fn new(settings: &SolverConfig, start: Instant) -> Self {
         let deadline = Duration::try_from_secs_f64(settings.max_seconds).ok().and_then(|d| start.checked_add(d));
         let evaluations = settings.evaluation_limit();
-        let per_run = ((evaluations as f64 * RUN_SHARE).ceil() as usize).max(1);
+        // without fallback runs to rescue it a run may use the whole budget (screening rounds
+        // after it start from its best point)
+        let share = if settings.rescue_stalls { RUN_SHARE } else { 1.0 };
+        let per_run = ((evaluations as f64 * share).ceil() as usize).max(1);
         Self { evaluations, per_run, deadline, spent: None }
     }
 

@@ -86,13 +86,17 @@ impl NlpSolver for NloptSolver {
         };
         let setup = RunSetup::new(None, self.settings.algorithm);
         let first = self.screened(nlp, &x0, Some(seed), setup, &mut working, &mut budget);
-        let floor = first.start;
+        let (floor, start_evaluated) = (first.start, first.start_evaluated);
         let f0 = first.initial_objective;
         let mut best = first.outcome;
         if self.settings.rescue_stalls && f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
             self.rescue(nlp, f0, &mut best, &mut working, &mut budget);
         }
-        let floor = floor.or_else(|| feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best));
+        // (a start the first run evaluated needs no second look)
+        let floor = match start_evaluated {
+            true => floor,
+            false => feasible_value(nlp, &x0, self.feasibility_tolerance(), &mut best),
+        };
         best.start_objective = floor.map(|(f, _)| f);
         if let Some((f, violation)) = floor
             && (best.objective < f || best.objective.is_nan())
@@ -132,6 +136,8 @@ pub(super) struct Attempt {
     initial_objective: f64,
     /// the start's objective and largest constraint, when it could be evaluated and is feasible
     start: Option<(f64, f64)>,
+    /// whether the run evaluated its start (feasible or not)
+    start_evaluated: bool,
     /// every constraint at NLopt's final point (empty if it could not be evaluated)
     end_constraints: Vec<f64>,
     /// whether the budget left no room for the run
@@ -195,6 +201,7 @@ impl NloptSolver {
                 attempt.outcome.seconds += previous.outcome.seconds;
                 attempt.initial_objective = previous.initial_objective;
                 attempt.start = previous.start;
+                attempt.start_evaluated = previous.start_evaluated;
                 if attempt.outcome.message.is_none() {
                     attempt.outcome.message = previous.outcome.message.clone();
                 }
@@ -275,12 +282,12 @@ impl NloptSolver {
         for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
             *v = v.clamp(*lo, *hi);
         }
-        let (initial_objective, start_value) = {
+        let (initial_objective, start_value, start_evaluated) = {
             let mut s = shared.borrow_mut();
             s.scale = setup.scale.unwrap_or(1.0);
             let f = s.at(&x, false);
             let feasible = s.cache.cached_is_feasible();
-            (f.unwrap_or(f64::NAN), f.filter(|_| feasible).map(|f| (f, s.cache.largest_constraint())))
+            (f.unwrap_or(f64::NAN), f.filter(|_| feasible).map(|f| (f, s.cache.largest_constraint())), f.is_some())
         };
         // setting options only fails on invalid arguments, which validated settings exclude
         let _ = opt.set_lower_bounds(&lower);
@@ -346,7 +353,15 @@ impl NloptSolver {
             seconds: start.elapsed().as_secs_f64(),
             message: cache.message,
         };
-        Attempt { outcome, initial_objective, start: start_value, end_constraints, skipped: false, charged }
+        Attempt {
+            outcome,
+            initial_objective,
+            start: start_value,
+            start_evaluated,
+            end_constraints,
+            skipped: false,
+            charged,
+        }
     }
 }
 
@@ -366,6 +381,7 @@ fn skipped(x: &[f64], limit: Status) -> Attempt {
         outcome,
         initial_objective: f64::NAN,
         start: None,
+        start_evaluated: false,
         end_constraints: Vec::new(),
         skipped: true,
         charged: 0,

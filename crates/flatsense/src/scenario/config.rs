@@ -78,6 +78,8 @@ pub struct OnlineConfig {
     pub estimator: String,
     /// Relative tolerance on the objective of a replan's solve (no unit), default 1e-4.
     pub ftol_rel: f64,
+    /// Most objective evaluations of one replan (count), default 50.
+    pub max_replan_evaluations: usize,
 }
 
 impl Default for OnlineConfig {
@@ -87,6 +89,7 @@ impl Default for OnlineConfig {
             max_replan_ms: crate::online::DEFAULT_MAX_REPLAN_MS,
             estimator: EstimatorKind::Ekf.name().to_string(),
             ftol_rel: crate::online::DEFAULT_REPLAN_FTOL_REL,
+            max_replan_evaluations: crate::online::DEFAULT_MAX_REPLAN_EVALUATIONS,
         }
     }
 }

@@ -214,6 +214,7 @@ impl Scenario {
         }
         finite("online.max_replan_ms", online.max_replan_ms)?;
         positive("online.max_replan_ms", online.max_replan_ms)?;
+        at_least_one("online.max_replan_evaluations", online.max_replan_evaluations)?;
         finite("online.ftol_rel", online.ftol_rel)?;
         positive("online.ftol_rel", online.ftol_rel)?;
         if !ESTIMATOR_NAMES.contains(&online.estimator.as_str()) {

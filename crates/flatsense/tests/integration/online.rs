@@ -15,6 +15,7 @@ fn settings(method: Method, degree: usize) -> OnlineSettings {
         // no replan stops at its budget, so that the runs are deterministic
         max_replan_seconds: 10.0,
         replan_ftol_rel: flatsense::online::DEFAULT_REPLAN_FTOL_REL,
+        max_replan_evaluations: flatsense::online::DEFAULT_MAX_REPLAN_EVALUATIONS,
         estimator: EstimatorKind::Ekf,
         law: TrackingLaw::from_poles(&TrackingLaw::default_poles(degree)).unwrap(),
         truth: TruthProtocol::OnPlan,
@@ -70,7 +71,10 @@ fn check<M: FlatSystem<N, 2, NE>, const N: usize, const NE: usize>(
             let better = r.objective_before.is_nan() || r.objective_after > r.objective_before;
             assert!(better, "{name}: applied {} over {}", r.objective_after, r.objective_before);
         }
-        assert!(r.wall_ms > 0.0 && r.evaluations > 0, "{name}: {r:?}");
+        // (a replan from an estimate outside the state box is refused before any evaluation)
+        let refused = r.message.as_deref().is_some_and(|m| m.contains("bounds.state"));
+        assert!(r.wall_ms > 0.0 && (r.evaluations > 0 || refused), "{name}: {r:?}");
+        assert!(r.evaluations <= s.max_replan_evaluations, "{name}: {r:?}");
     }
     assert!(run.offline.replans.is_empty() && run.offline.plans.len() == 1);
     // the offline run is the offline plan tracked on the same noise: both start alike
@@ -102,4 +106,21 @@ fn a_cold_reference_is_measured_and_never_applied() {
     assert!(b.online.replans.iter().all(|r| r.cold.is_some()) && a.online.replans.iter().all(|r| r.cold.is_none()));
     let solved = b.online.replans.iter().filter_map(|r| r.cold.as_ref()).filter(|c| c.evaluations > 0).count();
     assert!(solved > 0, "some cold solves found a random start");
+}
+
+#[test]
+fn a_replan_stops_at_its_evaluation_budget() {
+    let problem = AnyProblem::from_scenario(&Scenario::load("quadrotor").unwrap()).unwrap();
+    let AnyProblem::PlanarQuadrotor(p) = &problem else { unreachable!("the quadrotor scenario") };
+    let free = settings(Method::AsFl, 4);
+    let capped = OnlineSettings { max_replan_evaluations: 6, ..free.clone() };
+    let (a, b) = (online(p, &free), online(p, &capped));
+    let most = |run: &OnlineRun| run.online.replans.iter().map(|r| r.evaluations).max().unwrap_or(0);
+    assert!(most(&a) > 6, "some replan of the default budget needs more than 6 evaluations");
+    assert!(most(&b) <= 6, "a replan ran {} evaluations past its budget of 6", most(&b));
+    // a replan stopped at its budget is still applied when it ends feasible and better
+    assert!(b.online.replans.iter().any(|r| r.status == "iteration_limit"));
+    for r in b.online.replans.iter().filter(|r| r.decision == ReplanDecision::Applied) {
+        assert!(r.objective_before.is_nan() || r.objective_after > r.objective_before, "{r:?}");
+    }
 }

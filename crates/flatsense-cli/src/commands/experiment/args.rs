@@ -101,7 +101,11 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
         estimators,
         truth,
         control,
-        online: OnlineVariants { replan_every: s.online.replan_every, replan_ftol_rel: s.online.ftol_rel },
+        online: OnlineVariants {
+            replan_every: s.online.replan_every,
+            replan_ftol_rel: s.online.ftol_rel,
+            max_replan_evaluations: s.online.max_replan_evaluations,
+        },
     };
     online_variants(s, args, &mut settings)?;
     Ok(settings)
