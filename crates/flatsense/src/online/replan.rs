@@ -258,7 +258,7 @@ where
         let outcome = optimise(&replan, settings.method, &solver, &x0);
         if settings.compare_cold {
             let cold_clock = Instant::now();
-            record.cold = Some(cold_solve(&replan, settings, problem.solver.max_seconds, i));
+            record.cold = Some(cold_solve(&replan, settings, &problem.solver, i));
             cold_time = cold_clock.elapsed();
         }
         // the solver's own evaluation of the warm start, feasible or not
@@ -296,11 +296,11 @@ where
 
 /// The replan solved cold, from a random feasible start of its own (seeded by the step `i`), as
 /// an offline solve is (the fallback runs of a solve from a random start, the scenario's
-/// `max_seconds`): what the warm start saves.
+/// `offline` limits of time and evaluations): what the warm start saves.
 fn cold_solve<M, S, const N: usize, const K: usize, const NE: usize>(
     replan: &Problem<M, N, K, NE, S>,
     settings: &OnlineSettings,
-    max_seconds: f64,
+    offline: &SolverConfig,
     i: usize,
 ) -> ColdSolve
 where
@@ -308,7 +308,13 @@ where
     S: Sensor,
 {
     let clock = Instant::now();
-    let solver = NloptSolver { settings: SolverConfig { rescue_stalls: true, max_seconds, ..replan.solver.clone() } };
+    let limits = SolverConfig {
+        rescue_stalls: true,
+        max_seconds: offline.max_seconds,
+        max_evaluations: Some(offline.evaluation_limit()),
+        ..replan.solver.clone()
+    };
+    let solver = NloptSolver { settings: limits };
     match initial_decision(replan, InitialGuess::Random { seed: settings.seed, index: i as u64 }) {
         Ok(x0) => {
             let outcome = optimise(replan, settings.method, &solver, &x0);
