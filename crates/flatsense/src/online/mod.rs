@@ -13,6 +13,7 @@
 
 mod closed_loop;
 mod replan;
+mod warm_start;
 
 pub(crate) use closed_loop::{Start, closed_loop};
 
