@@ -65,7 +65,6 @@ where
     replan.solver.max_seconds = replan.solver.max_seconds.min(start.max_seconds);
     replan.solver.ftol_rel = start.ftol_rel;
     replan.solver.max_evaluations = Some(replan.solver.evaluation_limit().min(start.max_evaluations));
-    replan.solver.max_iterations = None;
     // the warm start lies next to the optimum: a run that ends near it has converged
     replan.solver.rescue_stalls = false;
     Ok(replan)
