@@ -1,7 +1,7 @@
 //! `flatsense online` and `flatsense experiment --online` end to end: the outputs and their keys,
 //! and the bad inputs that exit with code 2 without writing anything.
 
-use crate::common::{failure, path_str, success, temp_dir};
+use crate::common::{binary, failure, path_str, success, temp_dir, without_timing};
 use serde_json::Value;
 
 fn number(v: &Value, what: &str) -> f64 {
@@ -113,4 +113,52 @@ fn bad_online_inputs_exit_2_without_output() {
     failure(&args, &["--online", "no plan"]);
     assert!(!out.exists(), "a refused online experiment wrote its folder");
     let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn online_results_do_not_depend_on_what_the_heap_held() {
+    // glibc fills fresh allocations with the complement of MALLOC_PERTURB_ (elsewhere the
+    // variable is ignored): a result that read memory never written would change with it. These
+    // paths hold quadrotor replans whose warm start cannot be evaluated.
+    let dir = temp_dir("heap");
+    let run = |perturb: &str| {
+        let out = dir.join(format!("perturb-{perturb}"));
+        let args = [
+            "experiment",
+            "quadrotor",
+            "--paths",
+            "10",
+            "--runs",
+            "3",
+            "--methods",
+            "as-fl",
+            "--online",
+            "--control",
+            "tracking",
+            "--threads",
+            "1",
+            "--out",
+            path_str(&out),
+        ];
+        let output = binary().args(args).env("MALLOC_PERTURB_", perturb).output().expect("the binary runs");
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
+        let value: Value = serde_json::from_str(&text).expect("JSON");
+        serde_json::to_string_pretty(&without_milliseconds(&without_timing(&value))).expect("serialises")
+    };
+    let (a, b) = (run("0"), run("165"));
+    assert!(a.contains("\"as-fl-online\""), "the online variant ran");
+    assert_eq!(a, b, "the results changed with the heap's contents");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `value` without the replans' wall times (the keys with `_ms` in their names).
+fn without_milliseconds(value: &Value) -> Value {
+    match value {
+        Value::Object(map) => Value::Object(
+            map.iter().filter(|(k, _)| !k.contains("_ms")).map(|(k, v)| (k.clone(), without_milliseconds(v))).collect(),
+        ),
+        Value::Array(items) => Value::Array(items.iter().map(without_milliseconds).collect()),
+        other => other.clone(),
+    }
 }

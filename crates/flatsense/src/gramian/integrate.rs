@@ -53,30 +53,15 @@ pub struct OdeGrid<'a> {
 pub fn integrate_information<T: Real, const D: usize>(
     prior: SMatrix<T, D, D>,
     grid: &OdeGrid<'_>,
-    coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
-) -> SMatrix<T, D, D> {
-    integrate_with(prior, grid, coefficients, |_, _| {})
-}
-
-/// The coefficients `(A, Q)` of one step's three RK4 stages: start, midpoint, end.
-type Stages<T, const D: usize> = [(SMatrix<T, D, D>, SMatrix<T, D, D>); 3];
-
-/// [`integrate_information`], showing `each_step` the state at the start of every step and the
-/// step's stage coefficients.
-fn integrate_with<T: Real, const D: usize>(
-    prior: SMatrix<T, D, D>,
-    grid: &OdeGrid<'_>,
     mut coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
-    mut each_step: impl FnMut(&SMatrix<T, D, D>, &Stages<T, D>),
 ) -> SMatrix<T, D, D> {
     let OdeGrid { steps, h, pattern, jumps } = *grid;
     let mut g = prior;
     let mut start = coefficients(0, false);
     for i in 0..steps {
-        let stages = [start, coefficients(2 * i + 1, false), coefficients(2 * i + 2, true)];
-        each_step(&g, &stages);
-        g = rk4_step(&g, h, pattern, &stages[0], &stages[1], &stages[2]);
-        start = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { stages[2] };
+        let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
+        g = rk4_step(&g, h, pattern, &start, &middle, &end);
+        start = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
     }
     g
 }
@@ -140,84 +125,111 @@ pub struct CoefficientSensitivities<const D: usize> {
     pub samples: Vec<(SMatrix<f64, D, D>, SMatrix<f64, D, D>)>,
     /// `(sample, dJ/dA, dJ/dQ)` of the left limits at the samples listed in `jumps`
     pub left: Vec<(usize, SMatrix<f64, D, D>, SMatrix<f64, D, D>)>,
-    /// `G` after every step (`states[i] = G(t_i)`), kept for the reverse pass
-    states: Vec<SMatrix<f64, D, D>>,
-    /// the coefficients of every step's three stages
-    stages: Vec<Stages<f64, D>>,
+    /// every step's RK4 stage states `[G(t_i), x2, x3, x4]`, kept for the reverse pass
+    stages: Vec<[SMatrix<f64, D, D>; 4]>,
+    /// `A` at every half-step sample (right limits on the jumps), kept for the reverse pass
+    dynamics: Vec<SMatrix<f64, D, D>>,
+    /// `(sample, A)` of the left limits at the samples listed in `jumps`, in time order
+    left_dynamics: Vec<(usize, SMatrix<f64, D, D>)>,
     /// `H_p^T W H_p` at every sample with its gradient over the position (the reverse sweep of
     /// the Brunovsky methods, `as_fl_gramian_gradient`)
     pub measurement: Vec<SMatrix<crate::real::Grad<2>, 2, 2>>,
 }
 
 /// Reverse mode (the adjoint) of [`integrate_information`] in `f64`: integrates forward exactly as
-/// it does, asks `sensitivity` for `dJ/dG(t_f)` (a symmetric matrix), and back-propagates it
-/// through every RK4 stage to `dJ/dA` and `dJ/dQ` at each sample, written to `out`. The gradient
-/// of `J` with respect to anything the coefficients depend on is then
-/// `sum_j <dJ/dA_j, dA_j> + <dJ/dQ_j, dQ_j>`, at the cost of about two more integrations
-/// whatever the number of variables. Returns `G(t_f)`.
+/// it does (keeping every stage's state and `A`), asks `sensitivity` for `dJ/dG(t_f)` (a
+/// symmetric matrix), and back-propagates it through every RK4 stage to `dJ/dA` and `dJ/dQ` at
+/// each sample, written to `out`. The gradient of `J` with respect to anything the coefficients
+/// depend on is then `sum_j <dJ/dA_j, dA_j> + <dJ/dQ_j, dQ_j>`, at the cost of about one more
+/// integration whatever the number of variables. Returns `G(t_f)`.
 pub fn information_adjoint<const D: usize, E>(
     prior: SMatrix<f64, D, D>,
     grid: &OdeGrid<'_>,
-    coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
+    mut coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
     sensitivity: impl FnOnce(&SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>, E>,
     out: &mut CoefficientSensitivities<D>,
 ) -> Result<SMatrix<f64, D, D>, E> {
     let OdeGrid { steps, h, pattern, jumps } = *grid;
-    out.states.clear();
-    out.stages.clear();
-    let g = integrate_with(prior, grid, coefficients, |g, stages| {
-        out.states.push(*g);
-        out.stages.push(*stages);
-    });
-    let mut g_bar = sensitivity(&g)?;
+    let CoefficientSensitivities { samples, left, stages, dynamics, left_dynamics, .. } = out;
     let zero = SMatrix::<f64, D, D>::zeros();
-    out.samples.clear();
-    out.samples.resize(2 * steps + 1, (zero, zero));
-    out.left.clear();
+    stages.clear();
+    dynamics.clear();
+    left_dynamics.clear();
+    // forward: the calls and arithmetic of `integrate_information`
+    let mut g = prior;
+    let mut start = coefficients(0, false);
+    dynamics.push(start.0);
+    for i in 0..steps {
+        let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
+        stages.push([g, zero, zero, zero]);
+        let slot = stages.last_mut().map(|s| s.split_at_mut(1));
+        if let Some(([x1], [x2, x3, x4])) = slot {
+            g = rk4_stages(x1, h, pattern, &start, &middle, &end, [x2, x3, x4]);
+        }
+        dynamics.push(middle.0);
+        if jumps.contains(&(2 * i + 2)) {
+            left_dynamics.push((2 * i + 2, end.0));
+            start = coefficients(2 * i + 2, false);
+        } else {
+            start = end;
+        }
+        dynamics.push(start.0);
+    }
+    let mut g_bar = sensitivity(&g)?;
+    // every entry is written below (the first write of a sample assigns)
+    samples.resize(2 * steps + 1, (zero, zero));
+    if steps == 0 {
+        samples[0] = (zero, zero);
+    }
+    left.clear();
     let (half, full) = (0.5 * h, h);
     for i in (0..steps).rev() {
-        let x1 = out.states[i];
-        let [c0, c1, c2] = &out.stages[i];
-        let k1 = rate(&c0.0, pattern, &x1, &c0.1);
-        let x2 = symmetric_axpy(&x1, &k1, half);
-        let k2 = rate(&c1.0, pattern, &x2, &c1.1);
-        let x3 = symmetric_axpy(&x1, &k2, half);
-        let k3 = rate(&c1.0, pattern, &x3, &c1.1);
-        let x4 = symmetric_axpy(&x1, &k3, full);
+        let [x1, x2, x3, x4] = &stages[i];
+        let end = 2 * i + 2;
+        let (a0, am) = (&dynamics[2 * i], &dynamics[2 * i + 1]);
+        let jump = left_dynamics.last().is_some_and(|l| l.0 == end);
+        let a1 = match left_dynamics.last() {
+            Some((_, a)) if jump => a,
+            _ => &dynamics[end],
+        };
         let (mut a0_bar, mut am_bar, mut a1_bar) = (zero, zero, zero);
         let k4_bar = g_bar * (h / 6.0);
         let mut k3_bar = g_bar * (h / 3.0);
         let mut k2_bar = k3_bar;
         let mut k1_bar = k4_bar;
         // stage 4: x4 = x1 + h k3
-        accumulate_dynamics_bar(&x4, &k4_bar, pattern, &mut a1_bar);
-        let x4_bar = rate_transpose(&c2.0, pattern, &k4_bar);
+        accumulate_dynamics_bar(x4, &k4_bar, pattern, &mut a1_bar);
+        let x4_bar = rate_transpose(a1, pattern, &k4_bar);
         g_bar += x4_bar;
         k3_bar += x4_bar * full;
         // stage 3: x3 = x1 + h/2 k2
-        accumulate_dynamics_bar(&x3, &k3_bar, pattern, &mut am_bar);
-        let x3_bar = rate_transpose(&c1.0, pattern, &k3_bar);
+        accumulate_dynamics_bar(x3, &k3_bar, pattern, &mut am_bar);
+        let x3_bar = rate_transpose(am, pattern, &k3_bar);
         g_bar += x3_bar;
         k2_bar += x3_bar * half;
         // stage 2: x2 = x1 + h/2 k1
-        accumulate_dynamics_bar(&x2, &k2_bar, pattern, &mut am_bar);
-        let x2_bar = rate_transpose(&c1.0, pattern, &k2_bar);
+        accumulate_dynamics_bar(x2, &k2_bar, pattern, &mut am_bar);
+        let x2_bar = rate_transpose(am, pattern, &k2_bar);
         g_bar += x2_bar;
         k1_bar += x2_bar * half;
         // stage 1
-        accumulate_dynamics_bar(&x1, &k1_bar, pattern, &mut a0_bar);
-        g_bar += rate_transpose(&c0.0, pattern, &k1_bar);
-        let end = 2 * i + 2;
-        if jumps.contains(&end) {
-            out.left.push((end, a1_bar, k4_bar));
-        } else {
-            out.samples[end].0 += a1_bar;
-            out.samples[end].1 += k4_bar;
+        accumulate_dynamics_bar(x1, &k1_bar, pattern, &mut a0_bar);
+        g_bar += rate_transpose(a0, pattern, &k1_bar);
+        if jump {
+            left_dynamics.pop();
+            left.push((end, a1_bar, k4_bar));
         }
-        out.samples[2 * i + 1].0 += am_bar;
-        out.samples[2 * i + 1].1 += k2_bar + k3_bar;
-        out.samples[2 * i].0 += a0_bar;
-        out.samples[2 * i].1 += k1_bar;
+        match (jump, i + 1 == steps) {
+            (true, true) => samples[end] = (zero, zero),
+            (true, false) => {}
+            (false, true) => samples[end] = (a1_bar, k4_bar),
+            (false, false) => {
+                samples[end].0 += a1_bar;
+                samples[end].1 += k4_bar;
+            }
+        }
+        samples[2 * i + 1] = (am_bar, k2_bar + k3_bar);
+        samples[2 * i] = (a0_bar, k1_bar);
     }
     Ok(g)
 }
@@ -232,10 +244,29 @@ fn rk4_step<T: Real, const D: usize>(
     c1: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
     c2: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
 ) -> SMatrix<T, D, D> {
+    let mut x = [SMatrix::<T, D, D>::zeros(); 3];
+    let [x2, x3, x4] = &mut x;
+    rk4_stages(g, h, pattern, c0, c1, c2, [x2, x3, x4])
+}
+
+/// [`rk4_step`], also writing the states its last three stages are evaluated at
+/// (`g + h/2 k1`, `g + h/2 k2`, `g + h k3`) into `[x2, x3, x4]`.
+fn rk4_stages<T: Real, const D: usize>(
+    g: &SMatrix<T, D, D>,
+    h: f64,
+    pattern: &[(usize, usize)],
+    c0: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    c1: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    c2: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    [x2, x3, x4]: [&mut SMatrix<T, D, D>; 3],
+) -> SMatrix<T, D, D> {
     let k1 = rate(&c0.0, pattern, g, &c0.1);
-    let k2 = rate(&c1.0, pattern, &symmetric_axpy(g, &k1, T::cst(0.5 * h)), &c1.1);
-    let k3 = rate(&c1.0, pattern, &symmetric_axpy(g, &k2, T::cst(0.5 * h)), &c1.1);
-    let k4 = rate(&c2.0, pattern, &symmetric_axpy(g, &k3, T::cst(h)), &c2.1);
+    *x2 = symmetric_axpy(g, &k1, T::cst(0.5 * h));
+    let k2 = rate(&c1.0, pattern, x2, &c1.1);
+    *x3 = symmetric_axpy(g, &k2, T::cst(0.5 * h));
+    let k3 = rate(&c1.0, pattern, x3, &c1.1);
+    *x4 = symmetric_axpy(g, &k3, T::cst(h));
+    let k4 = rate(&c2.0, pattern, x4, &c2.1);
     let (sixth, third) = (T::cst(h / 6.0), T::cst(h / 3.0));
     let mut out = *g;
     for r in 0..D {

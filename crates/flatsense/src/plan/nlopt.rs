@@ -308,7 +308,13 @@ impl NloptSolver {
         }
         let tolerances = vec![tolerance; mw];
         let added = opt.add_inequality_mconstraint(mw, constraint, &shared, &tolerances);
-        let result = if added.is_ok() { opt.optimize(&mut x) } else { Err((nlopt::FailState::InvalidArgs, 0.0)) };
+        // NLopt's SLSQP evaluates no constraint at a point whose objective is not finite, so from
+        // a start that cannot be evaluated it would read constraint values never written
+        let result = match (added, start_evaluated) {
+            (Ok(_), true) => opt.optimize(&mut x),
+            (Ok(_), false) => Err((nlopt::FailState::Failure, f64::INFINITY)),
+            (Err(_), _) => Err((nlopt::FailState::InvalidArgs, 0.0)),
+        };
         drop(opt);
         let Run { nlp, mut cache, .. } = shared.into_inner();
         // the solver's final point, if feasible and better, else the best feasible point seen;

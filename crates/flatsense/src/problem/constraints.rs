@@ -160,14 +160,21 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     pub fn constraint_blocks(&self, samples: usize, state_samples: usize) -> Vec<Vec<usize>> {
         let (samples, state_samples) = (samples.max(1), state_samples.max(1));
         let mut blocks: Vec<Vec<usize>> = Vec::new();
-        let mut index = std::collections::HashMap::new();
+        // `(quantity, sample / length)` of every block, in the blocks' order: the rows come
+        // sample by sample, so a row's block is among the last few (searched from the end)
+        let mut keys: Vec<(ConstraintKind, usize)> = Vec::new();
         for (i, (kind, sample)) in self.constraint_kinds().into_iter().enumerate() {
             let quantity = self.constrained_quantity(kind);
             let length = if matches!(quantity, ConstraintKind::StateLower(_)) { state_samples } else { samples };
-            let block = *index.entry((quantity, sample / length)).or_insert_with(|| {
-                blocks.push(Vec::new());
-                blocks.len() - 1
-            });
+            let key = (quantity, sample / length);
+            let block = match keys.iter().rposition(|k| *k == key) {
+                Some(block) => block,
+                None => {
+                    keys.push(key);
+                    blocks.push(Vec::new());
+                    blocks.len() - 1
+                }
+            };
             blocks[block].push(i);
         }
         blocks

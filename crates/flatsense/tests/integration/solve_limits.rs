@@ -136,6 +136,18 @@ fn points_that_cannot_be_evaluated_are_a_numerical_failure_not_infeasibility() {
 }
 
 #[test]
+fn a_start_that_cannot_be_evaluated_ends_the_solve_there() {
+    // NLopt's SLSQP reads no constraint at a point without a finite objective: run from such a
+    // start it would step on constraint values never written (what the heap held before)
+    let mut toy = Toy { fails: |x: f64, _| x == 4.5, infeasible: false, failures: 0 };
+    let o = NloptSolver { settings: SolverConfig::default() }.solve(&mut toy, &[4.5]);
+    assert_eq!(o.status, Status::NumericalFailure, "{o:?}");
+    assert_eq!(toy.failures, o.evaluations, "no point but the start was evaluated: {o:?}");
+    assert_eq!(o.x, vec![4.5]);
+    assert!(o.message.is_some_and(|m| m.contains("non-finite")));
+}
+
+#[test]
 fn a_converged_solve_carries_no_note_of_failed_trial_points() {
     // a trial point beyond x = 3 fails: SLSQP's first step from 0 overshoots there, steps back
     let mut toy = Toy { fails: |x: f64, _| x > 3.0, infeasible: false, failures: 0 };
