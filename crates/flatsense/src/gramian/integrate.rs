@@ -57,10 +57,12 @@ pub fn integrate_information<T: Real, const D: usize>(
 ) -> SMatrix<T, D, D> {
     let OdeGrid { steps, h, pattern, jumps } = *grid;
     let mut g = prior;
+    let mut stage_states = [SMatrix::<T, D, D>::zeros(); 3];
     let mut start = coefficients(0, false);
     for i in 0..steps {
         let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
-        g = rk4_step(&g, h, pattern, &start, &middle, &end);
+        let [x2, x3, x4] = &mut stage_states;
+        g = rk4_step(&g, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
         start = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
     }
     g
@@ -164,7 +166,7 @@ pub fn information_adjoint<const D: usize, E>(
         stages.push([g, zero, zero, zero]);
         let slot = stages.last_mut().map(|s| s.split_at_mut(1));
         if let Some(([x1], [x2, x3, x4])) = slot {
-            g = rk4_stages(x1, h, pattern, &start, &middle, &end, [x2, x3, x4]);
+            g = rk4_step(x1, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
         }
         dynamics.push(middle.0);
         if jumps.contains(&(2 * i + 2)) {
@@ -234,30 +236,17 @@ pub fn information_adjoint<const D: usize, E>(
     Ok(g)
 }
 
-/// One RK4 step of the information ODE with stage coefficients `c0` (start), `c1` (midpoint) and
-/// `c2` (end).
+/// The coefficients `(A, Q)` of the information ODE at one stage.
+type Coefficients<T, const D: usize> = (SMatrix<T, D, D>, SMatrix<T, D, D>);
+
+/// One RK4 step of the information ODE from `g` with stage coefficients `c0` (start), `c1`
+/// (midpoint) and `c2` (end), writing the states its last three stages are evaluated at
+/// (`g + h/2 k1`, `g + h/2 k2`, `g + h k3`, which the adjoint reads back) into `[x2, x3, x4]`.
 fn rk4_step<T: Real, const D: usize>(
     g: &SMatrix<T, D, D>,
     h: f64,
     pattern: &[(usize, usize)],
-    c0: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
-    c1: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
-    c2: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
-) -> SMatrix<T, D, D> {
-    let mut x = [SMatrix::<T, D, D>::zeros(); 3];
-    let [x2, x3, x4] = &mut x;
-    rk4_stages(g, h, pattern, c0, c1, c2, [x2, x3, x4])
-}
-
-/// [`rk4_step`], also writing the states its last three stages are evaluated at
-/// (`g + h/2 k1`, `g + h/2 k2`, `g + h k3`) into `[x2, x3, x4]`.
-fn rk4_stages<T: Real, const D: usize>(
-    g: &SMatrix<T, D, D>,
-    h: f64,
-    pattern: &[(usize, usize)],
-    c0: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
-    c1: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
-    c2: &(SMatrix<T, D, D>, SMatrix<T, D, D>),
+    [c0, c1, c2]: [&Coefficients<T, D>; 3],
     [x2, x3, x4]: [&mut SMatrix<T, D, D>; 3],
 ) -> SMatrix<T, D, D> {
     let k1 = rate(&c0.0, pattern, g, &c0.1);
