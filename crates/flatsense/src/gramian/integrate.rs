@@ -164,8 +164,7 @@ pub fn information_adjoint<const D: usize, E>(
     for i in 0..steps {
         let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
         stages.push([g, zero, zero, zero]);
-        let slot = stages.last_mut().map(|s| s.split_at_mut(1));
-        if let Some(([x1], [x2, x3, x4])) = slot {
+        if let Some([x1, x2, x3, x4]) = stages.last_mut() {
             g = rk4_step(x1, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
         }
         dynamics.push(middle.0);
