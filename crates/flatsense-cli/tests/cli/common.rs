@@ -136,12 +136,14 @@ pub fn make_read_only(path: &Path) -> bool {
 }
 
 /// `value` without its timing fields: the keys `solve_seconds`, `wall_seconds`, `threads` and
-/// `command` at any depth, and the comparisons of `solve_seconds`.
+/// `command` and the replans' wall times (keys with `_ms` in their names) at any depth, and the
+/// comparisons of `solve_seconds`.
 pub fn without_timing(value: &Value) -> Value {
     match value {
         Value::Object(map) => Value::Object(
             map.iter()
                 .filter(|(k, _)| !["solve_seconds", "wall_seconds", "threads", "command"].contains(&k.as_str()))
+                .filter(|(k, _)| !k.contains("_ms"))
                 .map(|(k, v)| (k.clone(), without_timing(v)))
                 .collect(),
         ),

@@ -144,21 +144,10 @@ fn online_results_do_not_depend_on_what_the_heap_held() {
         assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
         let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
         let value: Value = serde_json::from_str(&text).expect("JSON");
-        serde_json::to_string_pretty(&without_milliseconds(&without_timing(&value))).expect("serialises")
+        serde_json::to_string_pretty(&without_timing(&value)).expect("serialises")
     };
     let (a, b) = (run("0"), run("165"));
     assert!(a.contains("\"as-fl-online\""), "the online variant ran");
     assert_eq!(a, b, "the results changed with the heap's contents");
     let _ = std::fs::remove_dir_all(dir);
-}
-
-/// `value` without the replans' wall times (the keys with `_ms` in their names).
-fn without_milliseconds(value: &Value) -> Value {
-    match value {
-        Value::Object(map) => Value::Object(
-            map.iter().filter(|(k, _)| !k.contains("_ms")).map(|(k, v)| (k.clone(), without_milliseconds(v))).collect(),
-        ),
-        Value::Array(items) => Value::Array(items.iter().map(without_milliseconds).collect()),
-        other => other.clone(),
-    }
 }
