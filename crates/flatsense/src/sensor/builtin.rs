@@ -3,7 +3,7 @@
 
 use super::{BearingSensor, Noise, PositionSensor, RangeSensor, Sensor, SensorError};
 use crate::Real;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 /// One of the built-in sensors.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,6 +92,10 @@ impl Sensor for BuiltinSensor {
 
     fn clearance(&self, pose: &SVector<f64, 3>) -> f64 {
         each!(self, s => s.clearance(pose))
+    }
+
+    fn information<T: Real, const D: usize>(&self, pose: &SVector<T, D>) -> Option<SMatrix<T, D, D>> {
+        each!(self, s => s.information(pose))
     }
 
     fn gradient<T: Real>(&self, i: usize, pose: &SVector<T, 3>) -> SVector<T, 3> {

@@ -13,10 +13,20 @@ fn full_pose<T: Real, const D: usize>(pose: &SVector<T, D>) -> SVector<T, 3> {
     SVector::<T, 3>::from_fn(|i, _| if i < D { pose[i] } else { T::cst(0.0) })
 }
 
-/// `H^T W H` (D x D) at `pose`, `H = dh/dpose` and `W = (R dT)^-1`: `sum_c w_c w_c^T` with
-/// `w_c = sum_a L_ac grad h_a` over the non-zero entries of the columns of `L` (`L L^T = W`; a
-/// diagonal `W` has one entry per column). `None` where the sensor is undefined.
+/// `H^T W H` (D x D) at `pose`, `H = dh/dpose` and `W = (R dT)^-1`, by the sensor's
+/// [`Sensor::information`]. `None` where the sensor is undefined.
 pub fn pose_information<S: Sensor, T: Real, const D: usize>(
+    sensor: &S,
+    pose: &SVector<T, D>,
+) -> Option<SMatrix<T, D, D>> {
+    sensor.information(pose)
+}
+
+/// `H^T W H` (D x D) at `pose` from the sensor's gradients: `sum_c w_c w_c^T` with
+/// `w_c = sum_a L_ac grad h_a` over the non-zero entries of the columns of `L` (`L L^T = W`; a
+/// diagonal `W` has one entry per column). `None` where the sensor is undefined. The default of
+/// [`Sensor::information`].
+pub fn information_from_gradients<S: Sensor, T: Real, const D: usize>(
     sensor: &S,
     pose: &SVector<T, D>,
 ) -> Option<SMatrix<T, D, D>> {

@@ -18,8 +18,8 @@ mod sensed;
 
 pub use bearing::BearingSensor;
 pub use builtin::BuiltinSensor;
-pub use information::pose_information;
 pub(crate) use information::pose_information_gradient;
+pub use information::{information_from_gradients, pose_information};
 pub use noise::{Noise, NoiseCovariance};
 pub use position::PositionSensor;
 pub use range::RangeSensor;
@@ -27,7 +27,7 @@ pub(crate) use sensed::Sensed;
 
 use crate::Real;
 use crate::real::jacobian;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
 /// Errors of the sensor layer.
@@ -113,6 +113,15 @@ pub trait Sensor: Clone + Send + Sync + std::fmt::Debug {
     fn defined_at(&self, pose: &SVector<f64, 3>) -> bool {
         let clearance = self.clearance(pose);
         clearance.is_nan() || clearance >= MARKER_CLEARANCE
+    }
+
+    /// `H^T W H` (D x D) at the pose whose first `D` components are `pose` (`D = 2`: the
+    /// position, heading 0; `D = 3`: the pose), `H = dh/dpose` and `W = (R dT)^-1`; `None` where
+    /// the sensor is undefined ([`Sensor::defined_at`]). By default from the gradients
+    /// ([`information_from_gradients`]); the Gramians evaluate it at every sample, so override
+    /// it with a closed form where one is cheaper.
+    fn information<T: Real, const D: usize>(&self, pose: &SVector<T, D>) -> Option<SMatrix<T, D, D>> {
+        information_from_gradients(self, pose)
     }
 
     /// The gradient of measurement `i` over the pose, by automatic differentiation.

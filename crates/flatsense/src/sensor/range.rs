@@ -1,8 +1,8 @@
 //! Range measurements to fixed markers (letter Sec. IV): `z_i = ||p - p_Mi|| + noise`.
 
-use super::{Noise, NoiseCovariance, Sensor, SensorError};
+use super::{MARKER_CLEARANCE, Noise, NoiseCovariance, Sensor, SensorError, information_from_gradients};
 use crate::Real;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 /// Ranges from the planar position to each marker.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,6 +52,36 @@ impl Sensor for RangeSensor {
     /// The distance to the nearest marker.
     fn clearance(&self, pose: &SVector<f64, 3>) -> f64 {
         super::nearest_marker(&self.markers, pose)
+    }
+
+    /// With a diagonal `W`, `sum_i W_ii u_i u_i^T`, `u_i` the unit vector from marker `i`
+    /// ([`Sensor::gradient`]), each distance computed once for the gradient and the clearance
+    /// (the clearance's own square roots were ~5 % of a quadrotor replan): the operations of
+    /// [`information_from_gradients`], bit for bit; that function itself otherwise. Undefined
+    /// within [`MARKER_CLEARANCE`] of a marker, as [`Sensor::defined_at`] says.
+    fn information<T: Real, const D: usize>(&self, pose: &SVector<T, D>) -> Option<SMatrix<T, D, D>> {
+        let mut out = SMatrix::<T, D, D>::zeros();
+        // the distance to the nearest marker (NaN distances skipped, as `nearest_marker` does)
+        let mut nearest = f64::INFINITY;
+        for (i, m) in self.markers.iter().enumerate() {
+            let &[(row, l)] = self.noise.weight_column(i) else {
+                return information_from_gradients(self, pose);
+            };
+            if row != i {
+                return information_from_gradients(self, pose);
+            }
+            let dx = pose[0] - m[0];
+            let dy = pose[1] - m[1];
+            let r = (dx * dx + dy * dy).sqrt();
+            nearest = nearest.min(r.value());
+            let w = [dx / r * l, dy / r * l];
+            for a in 0..2 {
+                for b in 0..2 {
+                    out[(a, b)] += w[a] * w[b];
+                }
+            }
+        }
+        (nearest.is_nan() || nearest >= MARKER_CLEARANCE).then_some(out)
     }
 
     /// `(p - p_Mi) / ||p - p_Mi||`, the unit vector from the marker (written out rather than
@@ -104,6 +134,34 @@ mod tests {
             }
         }
         assert!(pose_information(&s, &SVector::from([0.0, 5.0])).is_none());
+    }
+
+    #[test]
+    fn the_range_information_is_the_gradients_one_bit_for_bit() {
+        use crate::real::{Grad, derivative_of, unit};
+        let diagonal = NoiseCovariance::Diagonal(vec![0.1, 0.37, 2.9]);
+        let s = RangeSensor::new(vec![[0.0, 0.0], [0.0, 5.0], [3.0, 1.0]], diagonal, 0.1).unwrap();
+        for p in [[3.0, 1.5], [-2.0, 7.0], [0.4, -0.3], [1e-3, 5.0]] {
+            // the same bits, in f64 and in dual numbers
+            let position = SVector::from(p);
+            let (got, want) = (s.information(&position).unwrap(), information_from_gradients(&s, &position).unwrap());
+            assert_eq!(got, want, "at {p:?}");
+            let pose = SVector::from([p[0], p[1], 0.7]);
+            let (got, want) = (s.information(&pose).unwrap(), information_from_gradients(&s, &pose).unwrap());
+            assert_eq!(got, want, "at {p:?}");
+            assert_eq!(got.row(2).norm() + got.column(2).norm(), 0.0, "the heading carries no information");
+            let dual = SVector::<Grad<2>, 2>::from_fn(|d, _| unit(p[d], d));
+            let (got, want) = (s.information(&dual).unwrap(), information_from_gradients(&s, &dual).unwrap());
+            for (a, b) in got.iter().zip(want.iter()) {
+                assert_eq!((a.re, derivative_of(a)), (b.re, derivative_of(b)), "at {p:?}");
+            }
+        }
+        // undefined on a marker and within the clearance of one, as `defined_at` says
+        for p in [[0.0, 5.0], [3.0 + 0.5 * MARKER_CLEARANCE, 1.0]] {
+            assert!(!s.defined_at(&SVector::from([p[0], p[1], 0.0])));
+            assert!(s.information(&SVector::from(p)).is_none());
+        }
+        assert!(s.information(&SVector::from([3.0 + 2.0 * MARKER_CLEARANCE, 1.0])).is_some());
     }
 
     #[test]
