@@ -154,27 +154,27 @@ pub fn information_adjoint<const D: usize, E>(
     let OdeGrid { steps, h, pattern, jumps } = *grid;
     let CoefficientSensitivities { samples, left, stages, dynamics, left_dynamics, .. } = out;
     let zero = SMatrix::<f64, D, D>::zeros();
-    stages.clear();
-    dynamics.clear();
+    // every slot is written below: sized once (a resize to the same length writes nothing), the
+    // stages written in place rather than built and copied in (~2 % of a quadrotor gradient)
+    stages.resize(steps, [zero; 4]);
+    dynamics.resize(2 * steps + 1, zero);
     left_dynamics.clear();
     // forward: the calls and arithmetic of `integrate_information`
     let mut g = prior;
     let mut start = coefficients(0, false);
-    dynamics.push(start.0);
-    for i in 0..steps {
+    dynamics[0] = start.0;
+    for (i, [x1, x2, x3, x4]) in stages.iter_mut().enumerate() {
         let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
-        stages.push([g, zero, zero, zero]);
-        if let Some([x1, x2, x3, x4]) = stages.last_mut() {
-            g = rk4_step(x1, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
-        }
-        dynamics.push(middle.0);
+        *x1 = g;
+        g = rk4_step(x1, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
+        dynamics[2 * i + 1] = middle.0;
         if jumps.contains(&(2 * i + 2)) {
             left_dynamics.push((2 * i + 2, end.0));
             start = coefficients(2 * i + 2, false);
         } else {
             start = end;
         }
-        dynamics.push(start.0);
+        dynamics[2 * i + 2] = start.0;
     }
     let mut g_bar = sensitivity(&g)?;
     // every entry is written below (the first write of a sample assigns)
