@@ -11,7 +11,7 @@ use crate::estimate::{Estimator, Filter};
 use crate::horizon::Horizon;
 use crate::linalg::spd_inverse;
 use crate::model::FlatSystem;
-use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, optimise};
+use crate::plan::{Decision, Evaluator, InitialGuess, NloptSolver, Status, initial_decision, optimise, optimise_on};
 use crate::problem::{FEASIBILITY_TOLERANCE, Problem, SolverConfig};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
@@ -171,7 +171,8 @@ where
         let decision = Decision::new(&replan);
         let x0 = warm_start(&replan, &decision, &plan.traj, i - plan.first_step)?;
         let solver = NloptSolver { settings: replan.solver.clone() };
-        let outcome = optimise(&replan, settings.method, &solver, &x0);
+        let mut evaluator = Evaluator::new(&replan, settings.method);
+        let outcome = optimise_on(&mut evaluator, &solver, &x0);
         if settings.compare_cold {
             let cold_clock = Instant::now();
             record.cold = Some(cold_solve(&replan, settings, &problem.solver, i));
@@ -192,10 +193,8 @@ where
             record.decision = ReplanDecision::NotBetter;
             return Ok(None);
         }
-        let mut points = Vec::new();
-        decision.control_points(&replan, &outcome.x, &mut points);
-        let mut traj = Trajectory::new();
-        replan.sampler().sample(&replan.model, &points, &mut traj)?;
+        // sampled by the solve's own sampler (its maps are built once per replan problem)
+        let traj = evaluator.sample(&outcome.x)?.clone();
         record.decision = ReplanDecision::Applied;
         Ok(Some(traj))
     })();

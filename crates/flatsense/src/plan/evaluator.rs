@@ -137,6 +137,15 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
         out
     }
 
+    /// The trajectory of decision vector `x` alone (no Gramian, no constraints), by the
+    /// evaluator's own sampler: [`Self::trajectory`] afterwards, the same as an evaluation's.
+    pub fn sample(&mut self, x: &[f64]) -> Result<&Trajectory<f64, N, K, NE>, Error> {
+        self.valued = None;
+        self.decision.control_points(self.problem, x, &mut self.points);
+        self.sampler.sample(&self.problem.model, &self.points, &mut self.trajectory)?;
+        Ok(&self.trajectory)
+    }
+
     /// `||G||_mu` and `lambda_min` at `x`, and the constraint values (see [`Self::constraints`]).
     pub fn evaluate(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
         self.valued = None;

@@ -18,6 +18,6 @@ pub use decision::Decision;
 pub use evaluator::Evaluator;
 pub use nlopt::NloptSolver;
 pub use nlp::{Nlp, NlpSolver, SolveOutcome};
-pub use planner::{InitialGuess, PlanOutcome, initial_decision, optimise, plan, solve, solve_observed};
+pub use planner::{InitialGuess, PlanOutcome, initial_decision, optimise, optimise_on, plan, solve, solve_observed};
 pub use problem_nlp::{EvaluationRecord, Observe, ProblemNlp};
 pub use status::Status;

@@ -126,6 +126,19 @@ where
     optimise_with(&mut Evaluator::new(problem, method), solver, x0, None)
 }
 
+/// [`optimise`] on `evaluator`'s problem and method: the evaluator, its sampler and work memory
+/// stay the caller's (an online replan samples the trajectory of its solution with them).
+pub fn optimise_on<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
+    evaluator: &mut Evaluator<'_, M, N, K, NE, S>,
+    solver: &dyn NlpSolver,
+    x0: &[f64],
+) -> SolveOutcome
+where
+    M: FlatSystem<N, K, NE>,
+{
+    optimise_with(evaluator, solver, x0, None)
+}
+
 /// The solver on `evaluator`'s problem, handed the constraint rows as
 /// `problem.solver.constraint_rows` says.
 fn optimise_with<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
