@@ -56,9 +56,10 @@ impl Sensor for RangeSensor {
 
     /// With a diagonal `W`, `sum_i W_ii u_i u_i^T`, `u_i` the unit vector from marker `i`
     /// ([`Sensor::gradient`]), each distance computed once for the gradient and the clearance
-    /// (the clearance's own square roots were ~5 % of a quadrotor replan): the operations of
-    /// [`information_from_gradients`], bit for bit; that function itself otherwise. Undefined
-    /// within [`MARKER_CLEARANCE`] of a marker, as [`Sensor::defined_at`] says.
+    /// (the clearance's own square roots and the stalls on them were ~10 % of a quadrotor
+    /// replan): the operations of [`information_from_gradients`], bit for bit; that function
+    /// itself otherwise. Undefined within [`MARKER_CLEARANCE`] of a marker, as
+    /// [`Sensor::defined_at`] says.
     fn information<T: Real, const D: usize>(&self, pose: &SVector<T, D>) -> Option<SMatrix<T, D, D>> {
         let mut out = SMatrix::<T, D, D>::zeros();
         // the distance to the nearest marker (NaN distances skipped, as `nearest_marker` does)
