@@ -148,9 +148,7 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
 
     /// `||G||_mu` and `lambda_min` at `x`, and the constraint values (see [`Self::constraints`]).
     pub fn evaluate(&mut self, x: &[f64]) -> Result<Spectrum, Error> {
-        self.valued = None;
-        self.decision.control_points(self.problem, x, &mut self.points);
-        self.sampler.sample(&self.problem.model, &self.points, &mut self.trajectory)?;
+        self.sample(x)?;
         let g = self.problem.gramian(self.method, &self.trajectory)?;
         let s = spectrum(&g, self.problem.mu)?;
         self.problem.constraints(&self.trajectory, &mut self.constraints);

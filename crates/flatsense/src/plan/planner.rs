@@ -123,7 +123,7 @@ pub fn optimise<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    optimise_with(&mut Evaluator::new(problem, method), solver, x0, None)
+    optimise_on(&mut Evaluator::new(problem, method), solver, x0)
 }
 
 /// [`optimise`] on `evaluator`'s problem and method: the evaluator, its sampler and work memory
