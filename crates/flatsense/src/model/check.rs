@@ -109,7 +109,8 @@ where
 
 /// The map identities at two generic flat jets: `F_eta(F_eta^-1(eta)) = eta`, the declared
 /// position equal to the position components of `F_eta^-1(eta)`, and the extended dynamics'
-/// first `N` components equal to `f(q, u)` for the physical input `u` of `u_e`.
+/// first `N` components equal to `f(q, u)` for the physical input `u` of `u_e`. A map that gives
+/// NaN at the generic points fails its identity.
 fn check_maps<M, const N: usize, const K: usize, const NE: usize>(model: &M) -> Result<(), ModelError>
 where
     M: FlatSystem<N, K, NE>,
@@ -121,15 +122,15 @@ where
         let ue = SVector::<f64, K>::from_fn(|i, _| 0.4669 - shift + 0.5281 * i as f64);
         let qe = model.eta_to_extended(&eta);
         let back = model.extended_to_eta(&qe);
-        worst[0] = worst[0].max(relative(&back, &eta, &[]));
+        worst[0] = worse(worst[0], relative(&back, &eta, &[]));
         let p = model.position_of_eta(&eta);
         let [x, y] = model.position_components();
-        worst[1] = worst[1].max(relative(&p, &SVector::from([qe[x], qe[y]]), &[]));
+        worst[1] = worse(worst[1], relative(&p, &SVector::from([qe[x], qe[y]]), &[]));
         let q = SVector::<f64, N>::from_fn(|i, _| qe[i]);
         let u = model.physical_input(&qe, &ue);
         let extended = model.extended_dynamics(&qe, &ue);
         let f = model.dynamics(&q, &u);
-        worst[2] = worst[2].max(relative(&SVector::<f64, N>::from_fn(|i, _| extended[i]), &f, &[]));
+        worst[2] = worse(worst[2], relative(&SVector::<f64, N>::from_fn(|i, _| extended[i]), &f, &[]));
     }
     let checks = [
         "extended_to_eta(eta_to_extended(eta)) differs from eta",
@@ -142,6 +143,11 @@ where
         }
     }
     Ok(())
+}
+
+/// The larger of `a` and `b`, NaN when either is (`f64::max` would drop the NaN).
+fn worse(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
 }
 
 /// `max_i |a_i - b_i| / (1 + |b_i|)`, angle components wrapped; NaN stays NaN.

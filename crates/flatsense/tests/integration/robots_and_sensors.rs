@@ -75,12 +75,14 @@ fn car_parameters_and_steering_bounds_are_checked() {
 }
 
 /// The unicycle with a slip of a user's: a sign error in `E` (its extended dynamics then disagree
-/// with `f`), two state names for three states, or no heading declared.
+/// with `f`), two state names for three states, no heading declared, or a position map that
+/// gives NaN.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct UnicycleVariant {
     pub(crate) sign_error: bool,
     pub(crate) short_names: bool,
     pub(crate) headless: bool,
+    pub(crate) nan_position: bool,
 }
 
 impl FlatSystem<3, 2, 4> for UnicycleVariant {
@@ -133,6 +135,9 @@ impl FlatSystem<3, 2, 4> for UnicycleVariant {
     fn singularity_margin<T: Real>(&self, qe: &SVector<T, 4>) -> T {
         Unicycle.singularity_margin(qe)
     }
+    fn position_of_eta<T: Real>(&self, eta: &SVector<T, 4>) -> SVector<T, 2> {
+        if self.nan_position { SVector::from_element(T::cst(f64::NAN)) } else { Unicycle.position_of_eta(eta) }
+    }
 }
 
 fn unicycle_parts() -> (flatsense::BuiltinSensor, flatsense::ProblemSpec) {
@@ -152,6 +157,15 @@ fn a_user_model_that_disagrees_with_its_maps_is_rejected_when_built() {
         other => panic!("expected a map disagreement, got {other:?}"),
     }
     assert!(error.to_string().contains("model `miswired`"), "{error}");
+    let error =
+        Problem::new(UnicycleVariant { nan_position: true, ..Default::default() }, sensor.clone(), spec.clone())
+            .expect_err("a position map that gives NaN");
+    match &error {
+        Error::Model(ModelError::Maps { what, difference, .. }) => {
+            assert!(what.contains("position_of_eta") && difference.is_nan(), "{error}");
+        }
+        other => panic!("expected a map disagreement, got {other:?}"),
+    }
     let error = Problem::new(UnicycleVariant { short_names: true, ..Default::default() }, sensor, spec)
         .expect_err("two names for three states");
     assert_eq!(error.to_string(), "model `miswired`: state_names has 2 entries, expected 3");
