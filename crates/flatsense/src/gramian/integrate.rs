@@ -56,21 +56,30 @@ pub fn integrate_information<T: Real, const D: usize>(
     mut coefficients: impl FnMut(usize, bool) -> (SMatrix<T, D, D>, SMatrix<T, D, D>),
 ) -> SMatrix<T, D, D> {
     let OdeGrid { steps, h, pattern, jumps } = *grid;
-    let mut g = prior;
+    // G at the start and the end of a step, alternating
+    let mut states = [prior, prior];
     let mut stage_states = [SMatrix::<T, D, D>::zeros(); 3];
     let mut start = coefficients(0, false);
     for i in 0..steps {
         let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
         let [x2, x3, x4] = &mut stage_states;
-        g = rk4_step(&g, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
+        let [even, odd] = &mut states;
+        let (g, next) = if i % 2 == 0 { (&*even, odd) } else { (&*odd, even) };
+        let stages = [(&start.0, &start.1), (&middle.0, &middle.1), (&end.0, &end.1)];
+        rk4_step(g, h, pattern, stages, [x2, x3, x4], next);
         start = if jumps.contains(&(2 * i + 2)) { coefficients(2 * i + 2, false) } else { end };
     }
-    g
+    states[steps % 2]
 }
 
-/// `g + alpha k` for symmetric `g`, `k` (upper triangle computed, then mirrored).
-fn symmetric_axpy<T: Real, const D: usize>(g: &SMatrix<T, D, D>, k: &SMatrix<T, D, D>, alpha: T) -> SMatrix<T, D, D> {
-    let mut out = *g;
+/// `out = g + alpha k` for symmetric `g`, `k` (upper triangle computed, then mirrored: every
+/// entry of `out` written).
+fn symmetric_axpy<T: Real, const D: usize>(
+    g: &SMatrix<T, D, D>,
+    k: &SMatrix<T, D, D>,
+    alpha: T,
+    out: &mut SMatrix<T, D, D>,
+) {
     for r in 0..D {
         for c in r..D {
             let v = g[(r, c)] + k[(r, c)] * alpha;
@@ -78,7 +87,6 @@ fn symmetric_axpy<T: Real, const D: usize>(g: &SMatrix<T, D, D>, k: &SMatrix<T, 
             out[(c, r)] = v;
         }
     }
-    out
 }
 
 /// Every entry of a `D x D` matrix.
@@ -143,11 +151,13 @@ pub struct CoefficientSensitivities<const D: usize> {
 /// symmetric matrix), and back-propagates it through every RK4 stage to `dJ/dA` and `dJ/dQ` at
 /// each sample, written to `out`. The gradient of `J` with respect to anything the coefficients
 /// depend on is then `sum_j <dJ/dA_j, dA_j> + <dJ/dQ_j, dQ_j>`, at the cost of about one more
-/// integration whatever the number of variables. Returns `G(t_f)`.
+/// integration whatever the number of variables. `coefficients(j, left, a, q)` writes `A` and
+/// `Q` at sample `j` into `a` and `q`, called as [`integrate_information`] calls its own.
+/// Returns `G(t_f)`.
 pub fn information_adjoint<const D: usize, E>(
     prior: SMatrix<f64, D, D>,
     grid: &OdeGrid<'_>,
-    mut coefficients: impl FnMut(usize, bool) -> (SMatrix<f64, D, D>, SMatrix<f64, D, D>),
+    mut coefficients: impl FnMut(usize, bool, &mut SMatrix<f64, D, D>, &mut SMatrix<f64, D, D>),
     sensitivity: impl FnOnce(&SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>, E>,
     out: &mut CoefficientSensitivities<D>,
 ) -> Result<SMatrix<f64, D, D>, E> {
@@ -155,26 +165,39 @@ pub fn information_adjoint<const D: usize, E>(
     let CoefficientSensitivities { samples, left, stages, dynamics, left_dynamics, .. } = out;
     let zero = SMatrix::<f64, D, D>::zeros();
     // every slot is written below: sized once (a resize to the same length writes nothing), the
-    // stages written in place rather than built and copied in (~2 % of a quadrotor gradient)
+    // coefficients, stages and states written in place rather than built and moved in (the
+    // moves were ~4 % of a quadrotor replan)
     stages.resize(steps, [zero; 4]);
     dynamics.resize(2 * steps + 1, zero);
     left_dynamics.clear();
     // forward: the calls and arithmetic of `integrate_information`
     let mut g = prior;
-    let mut start = coefficients(0, false);
-    dynamics[0] = start.0;
-    for (i, [x1, x2, x3, x4]) in stages.iter_mut().enumerate() {
-        let (middle, end) = (coefficients(2 * i + 1, false), coefficients(2 * i + 2, true));
-        *x1 = g;
-        g = rk4_step(x1, h, pattern, [&start, &middle, &end], [x2, x3, x4]);
-        dynamics[2 * i + 1] = middle.0;
-        if jumps.contains(&(2 * i + 2)) {
-            left_dynamics.push((2 * i + 2, end.0));
-            start = coefficients(2 * i + 2, false);
-        } else {
-            start = end;
+    if let Some(first) = stages.first_mut() {
+        first[0] = prior;
+    }
+    // Q at the start and the end of a step, alternating; Q at its midpoint; A's left limit
+    let (mut q, mut q_middle, mut a_left) = ([zero; 2], zero, zero);
+    coefficients(0, false, &mut dynamics[0], &mut q[0]);
+    for i in 0..steps {
+        let (middle, end) = (2 * i + 1, 2 * i + 2);
+        coefficients(middle, false, &mut dynamics[middle], &mut q_middle);
+        let jump = jumps.contains(&end);
+        let [even, odd] = &mut q;
+        let (q_start, q_end) = if i % 2 == 0 { (&*even, odd) } else { (&*odd, even) };
+        coefficients(end, true, if jump { &mut a_left } else { &mut dynamics[end] }, q_end);
+        let (head, tail) = stages.split_at_mut(i + 1);
+        let [x1, x2, x3, x4] = &mut head[i];
+        let next = match tail.first_mut() {
+            Some(following) => &mut following[0],
+            None => &mut g,
+        };
+        let a_end = if jump { &a_left } else { &dynamics[end] };
+        let coefficients_at = [(&dynamics[2 * i], q_start), (&dynamics[middle], &q_middle), (a_end, &*q_end)];
+        rk4_step(x1, h, pattern, coefficients_at, [x2, x3, x4], next);
+        if jump {
+            left_dynamics.push((end, a_left));
+            coefficients(end, false, &mut dynamics[end], q_end);
         }
-        dynamics[2 * i + 2] = start.0;
     }
     let mut g_bar = sensitivity(&g)?;
     // every entry is written below (the first write of a sample assigns)
@@ -193,70 +216,82 @@ pub fn information_adjoint<const D: usize, E>(
             Some((_, a)) if jump => a,
             _ => &dynamics[end],
         };
-        let (mut a0_bar, mut am_bar, mut a1_bar) = (zero, zero, zero);
+        // the start's and the midpoint's sensitivities accumulate in their slots: samples
+        // `2 i` and `2 i + 1` are written here first (the end's was written at step `i + 1`)
+        let (head, tail) = samples.split_at_mut(2 * i + 1);
+        let (start, middle) = (&mut head[2 * i], &mut tail[0]);
+        let (a0_bar, k1_bar) = (&mut start.0, &mut start.1);
+        let am_bar = &mut middle.0;
+        *a0_bar = zero;
+        *am_bar = zero;
+        let mut a1_bar = zero;
         let k4_bar = g_bar * (h / 6.0);
         let mut k3_bar = g_bar * (h / 3.0);
         let mut k2_bar = k3_bar;
-        let mut k1_bar = k4_bar;
+        *k1_bar = k4_bar;
         // stage 4: x4 = x1 + h k3
         accumulate_dynamics_bar(x4, &k4_bar, pattern, &mut a1_bar);
         let x4_bar = rate_transpose(a1, pattern, &k4_bar);
         g_bar += x4_bar;
         k3_bar += x4_bar * full;
         // stage 3: x3 = x1 + h/2 k2
-        accumulate_dynamics_bar(x3, &k3_bar, pattern, &mut am_bar);
+        accumulate_dynamics_bar(x3, &k3_bar, pattern, am_bar);
         let x3_bar = rate_transpose(am, pattern, &k3_bar);
         g_bar += x3_bar;
         k2_bar += x3_bar * half;
         // stage 2: x2 = x1 + h/2 k1
-        accumulate_dynamics_bar(x2, &k2_bar, pattern, &mut am_bar);
+        accumulate_dynamics_bar(x2, &k2_bar, pattern, am_bar);
         let x2_bar = rate_transpose(am, pattern, &k2_bar);
         g_bar += x2_bar;
-        k1_bar += x2_bar * half;
+        *k1_bar += x2_bar * half;
         // stage 1
-        accumulate_dynamics_bar(x1, &k1_bar, pattern, &mut a0_bar);
-        g_bar += rate_transpose(a0, pattern, &k1_bar);
+        accumulate_dynamics_bar(x1, k1_bar, pattern, a0_bar);
+        g_bar += rate_transpose(a0, pattern, k1_bar);
         if jump {
             left_dynamics.pop();
             left.push((end, a1_bar, k4_bar));
         }
+        let end_slot = &mut tail[1];
         match (jump, i + 1 == steps) {
-            (true, true) => samples[end] = (zero, zero),
+            (true, true) => *end_slot = (zero, zero),
             (true, false) => {}
-            (false, true) => samples[end] = (a1_bar, k4_bar),
+            (false, true) => *end_slot = (a1_bar, k4_bar),
             (false, false) => {
-                samples[end].0 += a1_bar;
-                samples[end].1 += k4_bar;
+                end_slot.0 += a1_bar;
+                end_slot.1 += k4_bar;
             }
         }
-        samples[2 * i + 1] = (am_bar, k2_bar + k3_bar);
-        samples[2 * i] = (a0_bar, k1_bar);
+        let km_bar = &mut tail[0].1;
+        for (slot, (k2, k3)) in km_bar.iter_mut().zip(k2_bar.iter().zip(k3_bar.iter())) {
+            *slot = k2 + k3;
+        }
     }
     Ok(g)
 }
 
-/// The coefficients `(A, Q)` of the information ODE at one stage.
-type Coefficients<T, const D: usize> = (SMatrix<T, D, D>, SMatrix<T, D, D>);
+/// The coefficients `(A, Q)` of the information ODE at one stage, by reference.
+type Coefficients<'a, T, const D: usize> = (&'a SMatrix<T, D, D>, &'a SMatrix<T, D, D>);
 
 /// One RK4 step of the information ODE from `g` with stage coefficients `c0` (start), `c1`
-/// (midpoint) and `c2` (end), writing the states its last three stages are evaluated at
-/// (`g + h/2 k1`, `g + h/2 k2`, `g + h k3`, which the adjoint reads back) into `[x2, x3, x4]`.
+/// (midpoint) and `c2` (end) into `out`, writing the states its last three stages are evaluated
+/// at (`g + h/2 k1`, `g + h/2 k2`, `g + h k3`, which the adjoint reads back) into `[x2, x3, x4]`
+/// (every entry of each written: the caller's slots are filled in place, not copied in).
 fn rk4_step<T: Real, const D: usize>(
     g: &SMatrix<T, D, D>,
     h: f64,
     pattern: &[(usize, usize)],
-    [c0, c1, c2]: [&Coefficients<T, D>; 3],
+    [c0, c1, c2]: [Coefficients<'_, T, D>; 3],
     [x2, x3, x4]: [&mut SMatrix<T, D, D>; 3],
-) -> SMatrix<T, D, D> {
-    let k1 = rate(&c0.0, pattern, g, &c0.1);
-    *x2 = symmetric_axpy(g, &k1, T::cst(0.5 * h));
-    let k2 = rate(&c1.0, pattern, x2, &c1.1);
-    *x3 = symmetric_axpy(g, &k2, T::cst(0.5 * h));
-    let k3 = rate(&c1.0, pattern, x3, &c1.1);
-    *x4 = symmetric_axpy(g, &k3, T::cst(h));
-    let k4 = rate(&c2.0, pattern, x4, &c2.1);
+    out: &mut SMatrix<T, D, D>,
+) {
+    let k1 = rate(c0.0, pattern, g, c0.1);
+    symmetric_axpy(g, &k1, T::cst(0.5 * h), x2);
+    let k2 = rate(c1.0, pattern, x2, c1.1);
+    symmetric_axpy(g, &k2, T::cst(0.5 * h), x3);
+    let k3 = rate(c1.0, pattern, x3, c1.1);
+    symmetric_axpy(g, &k3, T::cst(h), x4);
+    let k4 = rate(c2.0, pattern, x4, c2.1);
     let (sixth, third) = (T::cst(h / 6.0), T::cst(h / 3.0));
-    let mut out = *g;
     for r in 0..D {
         for c in r..D {
             let v = g[(r, c)] + (k1[(r, c)] + k4[(r, c)]) * sixth + (k2[(r, c)] + k3[(r, c)]) * third;
@@ -264,5 +299,4 @@ fn rk4_step<T: Real, const D: usize>(
             out[(c, r)] = v;
         }
     }
-    out
 }

@@ -145,14 +145,14 @@ where
     let result = information_adjoint(
         info.prior,
         &grid,
-        |j, left| {
+        |j, left, a, w| {
             let q = traj.state[j].map(|x| x.re);
             let u = if left { traj.input_left(j) } else { &traj.input[j] }.map(|x| x.re);
-            let w = state_information(model, info, &q, j, traj.horizon.time(j)).unwrap_or_else(|e| {
+            *w = state_information(model, info, &q, j, traj.horizon.time(j)).unwrap_or_else(|e| {
                 failure.get_or_insert(e);
                 SMatrix::zeros()
             });
-            (model.dynamics_jacobian(&q, &u), w)
+            *a = model.dynamics_jacobian(&q, &u);
         },
         |g| {
             if g.iter().any(|x| !x.is_finite()) {
