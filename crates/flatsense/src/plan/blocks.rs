@@ -48,6 +48,12 @@ impl Nlp for BlockMaxima<'_> {
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
         self.inner.bounds()
     }
+    /// The name of the block's largest entry at the last evaluation (the block's first entry
+    /// before any).
+    fn constraint_name(&self, i: usize) -> Option<String> {
+        let entry = self.chosen.get(i).or_else(|| self.blocks.get(i).and_then(|b| b.first()))?;
+        self.inner.constraint_name(*entry)
+    }
     /// The values alone come from the inner values alone, the derivatives from its selected rows.
     fn values_match_derivatives(&self) -> bool {
         self.inner.values_match_selected()

@@ -95,6 +95,28 @@ impl EvaluationCache {
         self.constraints.iter().fold(0.0f64, |a, &c| a.max(c))
     }
 
+    /// The most violated constraint of the cached point (beyond the tolerance) that no variable
+    /// free within `(lower, upper)` moves: its Jacobian row is exactly zero there, as it is for a
+    /// bound at a sample that the fixed part of the decision alone determines (a replan's thrust
+    /// at its start, pinned by the estimate). No point is then feasible; `None` when there is no
+    /// such row, or the cached point has no derivatives.
+    pub(super) fn unmovable_violation(&self, lower: &[f64], upper: &[f64]) -> Option<(usize, f64)> {
+        if self.cached.is_none() || !self.cached_derivatives {
+            return None;
+        }
+        let n = self.gradient.len();
+        let free: Vec<usize> = (0..n).filter(|&j| lower[j] < upper[j]).collect();
+        let mut worst: Option<(usize, f64)> = None;
+        for (i, &value) in self.constraints.iter().enumerate() {
+            let row = &self.jacobian[i * n..(i + 1) * n];
+            let stuck = value > self.tolerance && free.iter().all(|&j| row[j] == 0.0);
+            if stuck && worst.is_none_or(|(_, v)| value > v) {
+                worst = Some((i, value));
+            }
+        }
+        worst
+    }
+
     /// Whether the cached point could be evaluated and holds every constraint.
     pub(super) fn cached_is_feasible(&self) -> bool {
         self.cached.is_some() && self.constraints.iter().all(|&c| c <= self.tolerance)

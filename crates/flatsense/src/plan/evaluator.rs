@@ -120,6 +120,11 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
         self.kinds.len()
     }
 
+    /// A readable name of constraint `i` ([`Problem::constraint_label`]; `None` past the last).
+    pub fn constraint_name(&self, i: usize) -> Option<String> {
+        self.kinds.get(i).map(|&(kind, sample)| self.problem.constraint_label(kind, sample))
+    }
+
     /// Constraint values of the last evaluation.
     pub fn constraints(&self) -> &[f64] {
         &self.constraints

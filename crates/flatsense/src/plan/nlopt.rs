@@ -282,12 +282,28 @@ impl NloptSolver {
         for (v, (lo, hi)) in x.iter_mut().zip(lower.iter().zip(&upper)) {
             *v = v.clamp(*lo, *hi);
         }
-        let (initial_objective, start_value, start_evaluated) = {
+        let (initial_objective, start_value, start_evaluated, unmovable) = {
             let mut s = shared.borrow_mut();
             s.scale = setup.scale.unwrap_or(1.0);
             let f = s.at(&x, false);
             let feasible = s.cache.cached_is_feasible();
-            (f.unwrap_or(f64::NAN), f.filter(|_| feasible).map(|f| (f, s.cache.largest_constraint())), f.is_some())
+            // an infeasible start's derivatives, which NLopt asks for first anyway: a violated
+            // row that no variable moves leaves nothing to search
+            let unmovable = match (f, feasible) {
+                (Some(_), false) => {
+                    s.at(&x, true);
+                    s.cache.unmovable_violation(&lower, &upper)
+                }
+                _ => None,
+            };
+            if let Some((row, value)) = unmovable {
+                let name = s.nlp.constraint_name(row).unwrap_or_else(|| format!("constraint {row}"));
+                s.cache.message = Some(format!(
+                    "{name} is violated by {value:e} at the start and no decision variable moves it: no point is feasible"
+                ));
+            }
+            let start = f.filter(|_| feasible).map(|f| (f, s.cache.largest_constraint()));
+            (f.unwrap_or(f64::NAN), start, f.is_some(), unmovable)
         };
         // setting options only fails on invalid arguments, which validated settings exclude
         let _ = opt.set_lower_bounds(&lower);
@@ -310,7 +326,7 @@ impl NloptSolver {
         let added = opt.add_inequality_mconstraint(mw, constraint, &shared, &tolerances);
         // NLopt's SLSQP evaluates no constraint at a point whose objective is not finite, so from
         // a start that cannot be evaluated it would read constraint values never written
-        let result = match (added, start_evaluated) {
+        let result = match (added, start_evaluated && unmovable.is_none()) {
             (Ok(_), true) => opt.optimize(&mut x),
             (Ok(_), false) => Err((nlopt::FailState::Failure, f64::INFINITY)),
             (Err(_), _) => Err((nlopt::FailState::InvalidArgs, 0.0)),

@@ -51,6 +51,12 @@ pub trait Nlp {
     fn constraint_scales(&self) -> Option<Vec<f64>> {
         None
     }
+    /// A readable name of constraint `i` (at the last evaluation, for an adaptor whose rows
+    /// stand for different constraints at different points), for messages; `None` by default.
+    fn constraint_name(&self, i: usize) -> Option<String> {
+        let _ = i;
+        None
+    }
     /// Whether [`Self::evaluate`] without derivatives gives bit for bit the values (objective and
     /// constraints) of an evaluation with them, so that a solver may evaluate the values alone
     /// where it asks for no derivatives (SLSQP's line-search trial points, half of which it

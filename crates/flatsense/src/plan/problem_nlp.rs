@@ -99,6 +99,9 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         let d = self.evaluator.decision();
         (d.lower.clone(), d.upper.clone())
     }
+    fn constraint_name(&self, i: usize) -> Option<String> {
+        self.evaluator.constraint_name(i)
+    }
     fn evaluate(
         &mut self,
         x: &[f64],

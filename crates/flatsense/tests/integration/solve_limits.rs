@@ -135,6 +135,62 @@ fn points_that_cannot_be_evaluated_are_a_numerical_failure_not_infeasibility() {
     assert_eq!(o.max_violation, 1.0);
 }
 
+/// `f = -(x0 - 2)^2 - x1^2`, `g = (x1 - 0.5, x0 - 4)`, with `x1` between `pinned` bounds.
+struct Pinned {
+    pinned: (f64, f64),
+}
+
+impl Nlp for Pinned {
+    fn dimension(&self) -> usize {
+        2
+    }
+    fn constraint_count(&self) -> usize {
+        2
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (vec![-5.0, self.pinned.0], vec![5.0, self.pinned.1])
+    }
+    fn evaluate(&mut self, x: &[f64], g: &mut [f64], d: Option<(&mut [f64], &mut [f64])>) -> Result<f64, String> {
+        g.copy_from_slice(&[x[1] - 0.5, x[0] - 4.0]);
+        if let Some((gradient, jacobian)) = d {
+            gradient.copy_from_slice(&[-2.0 * (x[0] - 2.0), -2.0 * x[1]]);
+            jacobian.copy_from_slice(&[0.0, 1.0, 1.0, 0.0]);
+        }
+        Ok(-(x[0] - 2.0).powi(2) - x[1] * x[1])
+    }
+    fn constraint_name(&self, i: usize) -> Option<String> {
+        Some(["x1 at most 0.5", "x0 at most 4"][i].to_string())
+    }
+}
+
+#[test]
+fn a_violated_constraint_that_no_free_variable_moves_ends_the_solve_at_its_start() {
+    // a constant violated row (zero gradient everywhere): one evaluation, the row named
+    let mut toy = Toy { fails: |_: f64, _| false, infeasible: true, failures: 0 };
+    let o = NloptSolver { settings: SolverConfig::default() }.solve(&mut toy, &[1.5]);
+    assert_eq!((o.status, o.evaluations), (Status::Infeasible, 1), "{o:?}");
+    let message = o.message.expect("a message");
+    assert!(
+        message.contains("constraint 0 is violated by 1e0") && message.contains("no decision variable"),
+        "{message}"
+    );
+    // the row moves only with a variable its bounds pin: the same, named by the problem
+    let mut pinned = Pinned { pinned: (1.0, 1.0) };
+    let o = NloptSolver { settings: SolverConfig::default() }.solve(&mut pinned, &[4.5, 1.0]);
+    assert_eq!((o.status, o.evaluations), (Status::Infeasible, 1), "{o:?}");
+    assert!(o.message.as_deref().is_some_and(|m| m.starts_with("x1 at most 0.5 is violated by 5e-1")), "{o:?}");
+    // the same variable free: SLSQP moves it and converges to the optimum
+    let mut free = Pinned { pinned: (-5.0, 5.0) };
+    let o = NloptSolver { settings: SolverConfig::default() }.solve(&mut free, &[4.5, 1.0]);
+    assert_eq!(o.status, Status::Converged, "{o:?}");
+    assert!(o.evaluations > 1 && (o.x[0] - 2.0).abs() < 1e-3 && o.x[1].abs() < 1e-3, "{o:?}");
+    // a violated row that a free variable moves (x0 = 4.5 > 4) does not end the solve either
+    let mut movable = Pinned { pinned: (0.25, 0.25) };
+    let o = NloptSolver { settings: SolverConfig::default() }.solve(&mut movable, &[4.5, 0.25]);
+    assert_eq!(o.status, Status::Converged, "{o:?}");
+    assert!(o.evaluations > 1 && (o.x[0] - 2.0).abs() < 1e-3, "{o:?}");
+}
+
 #[test]
 fn a_start_that_cannot_be_evaluated_ends_the_solve_there() {
     // NLopt's SLSQP reads no constraint at a point without a finite objective: run from such a
