@@ -29,6 +29,7 @@ fn online(c: &mut Criterion) {
                     replan_every: 5,
                     max_replan_seconds: 10.0,
                     replan_ftol_rel: flatsense::online::DEFAULT_REPLAN_FTOL_REL,
+                    replan_constraint_tolerance: flatsense::online::DEFAULT_REPLAN_CONSTRAINT_TOLERANCE,
                     max_replan_evaluations: flatsense::online::DEFAULT_MAX_REPLAN_EVALUATIONS,
                     estimator: EstimatorKind::Ekf,
                     law: TrackingLaw::from_poles(&poles).expect("stable poles"),

@@ -13,7 +13,8 @@ use crate::estimate::{Control, EstimatorKind, TrackingLaw};
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::online::{
-    DEFAULT_MAX_REPLAN_EVALUATIONS, DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL, OnlineSettings, Start, closed_loop,
+    DEFAULT_MAX_REPLAN_EVALUATIONS, DEFAULT_REPLAN_CONSTRAINT_TOLERANCE, DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL,
+    OnlineSettings, Start, closed_loop,
 };
 use crate::problem::Problem;
 use crate::sensor::Sensor;
@@ -30,10 +31,17 @@ pub struct OnlineVariants {
     /// the most objective evaluations of one replan
     #[serde(default = "default_max_replan_evaluations")]
     pub max_replan_evaluations: usize,
+    /// NLopt's tolerance on each constraint in a replan's solve
+    #[serde(default = "default_replan_constraint_tolerance")]
+    pub replan_constraint_tolerance: f64,
 }
 
 fn default_max_replan_evaluations() -> usize {
     DEFAULT_MAX_REPLAN_EVALUATIONS
+}
+
+fn default_replan_constraint_tolerance() -> f64 {
+    DEFAULT_REPLAN_CONSTRAINT_TOLERANCE
 }
 
 impl Default for OnlineVariants {
@@ -42,6 +50,7 @@ impl Default for OnlineVariants {
             replan_every: DEFAULT_REPLAN_EVERY,
             replan_ftol_rel: DEFAULT_REPLAN_FTOL_REL,
             max_replan_evaluations: DEFAULT_MAX_REPLAN_EVALUATIONS,
+            replan_constraint_tolerance: DEFAULT_REPLAN_CONSTRAINT_TOLERANCE,
         }
     }
 }
@@ -122,6 +131,7 @@ where
         replan_every: settings.online.replan_every,
         max_replan_seconds: f64::INFINITY,
         replan_ftol_rel: settings.online.replan_ftol_rel,
+        replan_constraint_tolerance: settings.online.replan_constraint_tolerance,
         max_replan_evaluations: settings.online.max_replan_evaluations,
         estimator: kind,
         law: law.clone(),

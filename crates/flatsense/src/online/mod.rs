@@ -39,6 +39,11 @@ pub const DEFAULT_MAX_REPLAN_EVALUATIONS: usize = 50;
 /// Default relative tolerance on the objective of a replan: a replan's precision needs to last
 /// only until the next one.
 pub const DEFAULT_REPLAN_FTOL_REL: f64 = 1e-4;
+/// Default tolerance on each constraint of a replan's solve: the library's feasibility tolerance
+/// ([`crate::problem::FEASIBILITY_TOLERANCE`]), within which a replan is applied, so that NLopt
+/// stops as soon as its iterates are feasible enough to be applied (docs/decisions.md,
+/// "Replanning online").
+pub const DEFAULT_REPLAN_CONSTRAINT_TOLERANCE: f64 = crate::problem::FEASIBILITY_TOLERANCE;
 
 /// What an online run does.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,6 +56,8 @@ pub struct OnlineSettings {
     pub max_replan_seconds: f64,
     /// the relative tolerance on the objective of a replan's solve
     pub replan_ftol_rel: f64,
+    /// NLopt's tolerance on each constraint in a replan's solve
+    pub replan_constraint_tolerance: f64,
     /// the most objective evaluations of one replan (the scenario's `solver.max_evaluations` if
     /// smaller)
     pub max_replan_evaluations: usize,

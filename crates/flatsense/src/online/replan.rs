@@ -34,6 +34,8 @@ pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
     pub max_seconds: f64,
     /// the solve's relative tolerance on the objective
     pub ftol_rel: f64,
+    /// the solve's tolerance on each constraint
+    pub constraint_tolerance: f64,
     /// the solve's most objective evaluations
     pub max_evaluations: usize,
 }
@@ -41,8 +43,8 @@ pub(crate) struct ReplanStart<'a, const N: usize, const NE: usize> {
 /// Problem 1 over the last `start.remaining_steps` steps from `start`: the same robot, sensor,
 /// bounds, spline (degree and count) and settings, the horizon shortened, the start and its
 /// extension pinned to the estimate, the priors the filter's information; the solve's budget the
-/// smaller of the scenario's and the replan's (time and evaluations), its `ftol_rel` the
-/// replan's, no fallback runs.
+/// smaller of the scenario's and the replan's (time and evaluations), its `ftol_rel` and
+/// `constraint_tolerance` the replan's, no fallback runs.
 pub(crate) fn replan_problem<M, S, const N: usize, const K: usize, const NE: usize>(
     problem: &Problem<M, N, K, NE, S>,
     start: &ReplanStart<'_, N, NE>,
@@ -64,6 +66,7 @@ where
     replan.info.extended_prior = spd_inverse(&start.extended_covariance).ok_or_else(|| not_positive("P_e(t)"))?;
     replan.solver.max_seconds = replan.solver.max_seconds.min(start.max_seconds);
     replan.solver.ftol_rel = start.ftol_rel;
+    replan.solver.constraint_tolerance = start.constraint_tolerance;
     replan.solver.max_evaluations = Some(replan.solver.evaluation_limit().min(start.max_evaluations));
     // the warm start lies next to the optimum: a run that ends near it has converged
     replan.solver.rescue_stalls = false;
@@ -158,6 +161,7 @@ where
             extended_covariance,
             max_seconds: settings.max_replan_seconds,
             ftol_rel: settings.replan_ftol_rel,
+            constraint_tolerance: settings.replan_constraint_tolerance,
             max_evaluations: settings.max_replan_evaluations,
         };
         if let Some(message) = outside_state_box(problem, &start.q_hat) {

@@ -122,6 +122,7 @@ mod tests {
             extended_covariance: block_diagonal::<N, NE>(&p0, &extras),
             max_seconds: 1.0,
             ftol_rel: 1e-4,
+            constraint_tolerance: 1e-6,
             max_evaluations: 50,
         };
         let replan = replan_problem(problem, &start).expect("a replan problem");

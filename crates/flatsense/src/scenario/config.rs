@@ -80,6 +80,9 @@ pub struct OnlineConfig {
     pub ftol_rel: f64,
     /// Most objective evaluations of one replan (count), default 50.
     pub max_replan_evaluations: usize,
+    /// NLopt's tolerance on each constraint in a replan's solve, in the unit of the constrained
+    /// quantity, default 1e-6 (the library's feasibility tolerance).
+    pub constraint_tolerance: f64,
 }
 
 impl Default for OnlineConfig {
@@ -90,6 +93,7 @@ impl Default for OnlineConfig {
             estimator: EstimatorKind::Ekf.name().to_string(),
             ftol_rel: crate::online::DEFAULT_REPLAN_FTOL_REL,
             max_replan_evaluations: crate::online::DEFAULT_MAX_REPLAN_EVALUATIONS,
+            constraint_tolerance: crate::online::DEFAULT_REPLAN_CONSTRAINT_TOLERANCE,
         }
     }
 }

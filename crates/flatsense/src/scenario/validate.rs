@@ -217,6 +217,8 @@ impl Scenario {
         at_least_one("online.max_replan_evaluations", online.max_replan_evaluations)?;
         finite("online.ftol_rel", online.ftol_rel)?;
         positive("online.ftol_rel", online.ftol_rel)?;
+        finite("online.constraint_tolerance", online.constraint_tolerance)?;
+        positive("online.constraint_tolerance", online.constraint_tolerance)?;
         if !ESTIMATOR_NAMES.contains(&online.estimator.as_str()) {
             let message =
                 format!("= \"{}\" is not an estimator (valid: {})", online.estimator, ESTIMATOR_NAMES.join(", "));

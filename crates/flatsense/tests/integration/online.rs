@@ -15,6 +15,7 @@ fn settings(method: Method, degree: usize) -> OnlineSettings {
         // no replan stops at its budget, so that the runs are deterministic
         max_replan_seconds: 10.0,
         replan_ftol_rel: flatsense::online::DEFAULT_REPLAN_FTOL_REL,
+        replan_constraint_tolerance: flatsense::online::DEFAULT_REPLAN_CONSTRAINT_TOLERANCE,
         max_replan_evaluations: flatsense::online::DEFAULT_MAX_REPLAN_EVALUATIONS,
         estimator: EstimatorKind::Ekf,
         law: TrackingLaw::from_poles(&TrackingLaw::default_poles(degree)).unwrap(),

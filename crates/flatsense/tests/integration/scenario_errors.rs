@@ -360,6 +360,8 @@ fn every_other_invalid_value_names_its_field_and_value() {
         on_unicycle("online.estimator", "kalman", "online.estimator = \"kalman\" is not an estimator (valid: ekf"),
         on_unicycle("online.horizon", 3, "unknown field `horizon`"),
         on_unicycle("online.ftol_rel", 0.0, "online.ftol_rel = 0 must be positive"),
+        on_unicycle("online.constraint_tolerance", -1e-6, "online.constraint_tolerance = -0.000001 must be positive"),
+        on_unicycle("online.constraint_tolerance", f64::NAN, "online.constraint_tolerance = NaN"),
         on_unicycle("online.max_replan_evaluations", 0, "online.max_replan_evaluations = 0 must be at least 1"),
         on_unicycle("online.max_replan_evaluations", -3, "invalid value: integer `-3`"),
         on_unicycle("experiment.estimators", Value::Array(Vec::new()), "experiment.estimators is empty"),

@@ -104,6 +104,7 @@ pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
         online: OnlineVariants {
             replan_every: s.online.replan_every,
             replan_ftol_rel: s.online.ftol_rel,
+            replan_constraint_tolerance: s.online.constraint_tolerance,
             max_replan_evaluations: s.online.max_replan_evaluations,
         },
     };

@@ -41,6 +41,7 @@ pub fn run_identity(s: &Scenario, settings: &ExperimentSettings, scenario_hash: 
     if settings.methods.iter().any(|m| matches!(m, PathMethod::Online(_))) {
         identity["replan_every"] = json!(settings.online.replan_every);
         identity["replan_ftol_rel"] = json!(settings.online.replan_ftol_rel);
+        identity["replan_constraint_tolerance"] = json!(settings.online.replan_constraint_tolerance);
         identity["max_replan_evaluations"] = json!(settings.online.max_replan_evaluations);
     }
     identity

@@ -83,6 +83,7 @@ fn online_json(run: &Run<'_>) -> Value {
     json!({
         "replan_every": run.settings.online.replan_every,
         "replan_ftol_rel": run.settings.online.replan_ftol_rel,
+        "replan_constraint_tolerance": run.settings.online.replan_constraint_tolerance,
         "max_replan_evaluations": run.settings.online.max_replan_evaluations,
         "latency": latency,
     })
