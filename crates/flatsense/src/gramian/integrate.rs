@@ -166,7 +166,7 @@ pub fn information_adjoint<const D: usize, E>(
     let zero = SMatrix::<f64, D, D>::zeros();
     // every slot is written below: sized once (a resize to the same length writes nothing), the
     // coefficients, stages and states written in place rather than built and moved in (the
-    // moves were ~4 % of a quadrotor replan)
+    // moves were 3.7 % of a quadrotor `as` online experiment's profile)
     stages.resize(steps, [zero; 4]);
     dynamics.resize(2 * steps + 1, zero);
     left_dynamics.clear();
@@ -261,10 +261,7 @@ pub fn information_adjoint<const D: usize, E>(
                 end_slot.1 += k4_bar;
             }
         }
-        let km_bar = &mut tail[0].1;
-        for (slot, (k2, k3)) in km_bar.iter_mut().zip(k2_bar.iter().zip(k3_bar.iter())) {
-            *slot = k2 + k3;
-        }
+        tail[0].1 = k2_bar + k3_bar;
     }
     Ok(g)
 }
