@@ -20,6 +20,7 @@ fn an_online_run_writes_its_json_and_figures() {
     assert_eq!(printed["steps"], written["steps"], "stdout and online.json hold the same run");
     assert_eq!(written["method"], "as");
     assert_eq!(written["replan_every"], 5);
+    assert_eq!(written["replan_constraint_tolerance"], 1e-6, "the default online.constraint_tolerance");
     let replans = written["replans"].as_array().expect("replans");
     assert!(!replans.is_empty());
     for r in replans {
@@ -74,6 +75,7 @@ fn an_online_experiment_compares_each_variant_with_its_plan() {
     let results: Value = serde_json::from_str(&text).expect("results.json is JSON");
     assert_eq!(results["run"]["methods"], serde_json::json!(["random", "as", "as-online"]));
     assert_eq!(results["run"]["replan_every"], 20);
+    assert_eq!(results["online"]["replan_constraint_tolerance"], 1e-6);
     let ekf = &results["paths"][0]["methods"]["as-online"]["ekf"];
     for key in ["rms_final", "lambda_min_info", "tracking_error_final", "replan_ms_median"] {
         assert!(number(&ekf[key], key).is_finite(), "as-online ekf.{key}");

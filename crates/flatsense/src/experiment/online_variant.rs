@@ -31,8 +31,10 @@ pub struct OnlineVariants {
     /// the most objective evaluations of one replan
     #[serde(default = "default_max_replan_evaluations")]
     pub max_replan_evaluations: usize,
-    /// NLopt's tolerance on each constraint in a replan's solve
-    #[serde(default = "default_replan_constraint_tolerance")]
+    /// NLopt's tolerance on each constraint in a replan's solve (results written before the
+    /// setting existed read as 1e-7: their replans used `solver.constraint_tolerance`, 1e-7 in
+    /// every shipped scenario)
+    #[serde(default = "earlier_replan_constraint_tolerance")]
     pub replan_constraint_tolerance: f64,
 }
 
@@ -40,8 +42,8 @@ fn default_max_replan_evaluations() -> usize {
     DEFAULT_MAX_REPLAN_EVALUATIONS
 }
 
-fn default_replan_constraint_tolerance() -> f64 {
-    DEFAULT_REPLAN_CONSTRAINT_TOLERANCE
+fn earlier_replan_constraint_tolerance() -> f64 {
+    1e-7
 }
 
 impl Default for OnlineVariants {

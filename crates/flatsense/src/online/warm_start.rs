@@ -126,6 +126,11 @@ mod tests {
             max_evaluations: 50,
         };
         let replan = replan_problem(problem, &start).expect("a replan problem");
+        assert_eq!(
+            (replan.solver.ftol_rel, replan.solver.constraint_tolerance),
+            (1e-4, 1e-6),
+            "the replan's tolerances"
+        );
         assert_eq!(replan.horizon.steps, problem.horizon.steps - i);
         let decision = Decision::new(&replan);
         let x = warm_start(&replan, &decision, traj, i).expect("a warm start");
