@@ -51,6 +51,10 @@ class Evaluation(TypedDict):
     path_length: float
     initial_state: FloatArray
     final_state: FloatArray
+    check_grid: int
+    max_violation_fine: float
+    worst_constraint_fine: str
+    feasible_between_samples: bool
 
 class Plan:
     """A solution of Problem 1, returned by ``Scenario.plan``."""
@@ -60,7 +64,8 @@ class Plan:
         """The method whose Gramian was maximised."""
     @property
     def status(self) -> str:
-        """converged, iteration_limit, time_limit, infeasible, numerical_failure or initial."""
+        """converged, iteration_limit, time_limit, infeasible, infeasible_between_samples,
+        numerical_failure or initial."""
     @property
     def evaluations(self) -> int:
         """Objective evaluations of the solve."""
@@ -222,8 +227,9 @@ class Scenario:
         initial_guess: Optional[ArrayLike] = None,
     ) -> Plan:
         """Solves Problem 1 for ``method`` from a seeded random path or ``initial_guess``."""
-    def evaluate(self, control_points: ArrayLike) -> Evaluation:
-        """Every method's Gramian and the constraints along a path."""
+    def evaluate(self, control_points: ArrayLike, check_grid: int = 10) -> Evaluation:
+        """Every method's Gramian and the constraints along a path, checked on a grid
+        ``check_grid`` times finer than the half-step samples too."""
     def trajectory(self, control_points: ArrayLike) -> Trajectory:
         """A path at the half-step samples."""
     def experiment(

@@ -63,6 +63,14 @@ pub fn count(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
     value.extract::<usize>().map_err(|_| expected())
 }
 
+/// A positive integer (a Python `int` or a numpy integer, not a `bool`).
+pub fn positive_integer(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
+    match count(value, argument) {
+        Ok(0) | Err(_) => Err(PyValueError::new_err(format!("{argument}: expected a positive integer, got {value}"))),
+        Ok(n) => Ok(n),
+    }
+}
+
 /// A `bool` argument.
 pub fn flag(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<bool> {
     value

@@ -9,6 +9,7 @@ use crate::evaluation::evaluation_dict;
 use crate::experiment::{ExperimentArguments, PyResults, run_experiment};
 use crate::plan::PyPlan;
 use crate::trajectory::{sample, samples_dict};
+use flatsense::problem::FINE_REFINEMENT;
 use flatsense::scenario::{RobotConfig, Scenario};
 use flatsense::timing::TimingLaw;
 use flatsense::{AnyProblem, InitialGuess};
@@ -312,13 +313,32 @@ impl PyScenario {
     /// Evaluates the path with control points `control_points` (all `L`, an `(L, 2)` array):
     /// every method's Gramian `G_c(-inf, t_f)` as an `(n, n)` array with its `lambda_min` and
     /// mu-norm, feasibility, the largest constraint violation and the path's geometry; the
-    /// content of `flatsense evaluate --json`, NaN where it has `null`. Raises `ValueError`
-    /// naming `control_points` when they do not fit the scenario or cannot be sampled.
-    fn evaluate<'py>(&self, py: Python<'py>, control_points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    /// content of `flatsense evaluate --json`, NaN where it has `null`, with the constraints
+    /// checked on a grid `check_grid` times finer than the half-step samples too
+    /// (`max_violation_fine`, `worst_constraint_fine`). Raises `ValueError` naming
+    /// `control_points` when they do not fit the scenario or cannot be sampled, and naming
+    /// `check_grid` when it is not a positive integer or the grid would have more than 1e6
+    /// samples.
+    #[pyo3(signature = (control_points, check_grid = None))]
+    #[pyo3(text_signature = "(self, control_points, check_grid=10)")]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        control_points: &Bound<'py, PyAny>,
+        check_grid: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let points = arguments::control_points(control_points, "control_points")?;
+        let grid = match check_grid {
+            None => FINE_REFINEMENT,
+            Some(value) => arguments::positive_integer(value, "check_grid")?,
+        };
         let problem = &self.problem;
-        let evaluation = detached(py, || problem.evaluate(&points))?;
-        evaluation_dict(py, &evaluation.map_err(|e| argument_error("control_points", &e))?)
+        let evaluation = detached(py, || problem.evaluate_on_grid(&points, grid))?;
+        let evaluation = evaluation.map_err(|e| match &e {
+            flatsense::Error::Invalid { field, .. } if field == "check_grid" => value_error(&e),
+            _ => argument_error("control_points", &e),
+        })?;
+        evaluation_dict(py, &evaluation)
     }
 
     /// The path with control points `control_points` (all `L`, an `(L, 2)` array) at the

@@ -139,13 +139,32 @@ def test_the_unicycle_trajectory_follows_its_flatness_maps():
     assert np.allclose(traj["u"][:, 1], omega, atol=1e-9)
 
 
+def test_evaluate_checks_a_plan_on_the_grid_asked_for():
+    s = flatsense.Scenario.load("unicycle")
+    # a curve that turns back within its last step: omega far above its bound between the samples
+    turning = [[14.0, 1.0], [12.859979126503795, 1.0], [9.762994253212838, 2.204694071180362],
+               [7.396985452230262, 4.435667051573197], [5.857362357450272, 6.504440999663604],
+               [6.168925230641866, 6.083065936453352]]
+    coarse, fine = s.evaluate(turning), s.evaluate(turning, check_grid=100)
+    assert (coarse["check_grid"], fine["check_grid"]) == (10, 100)
+    assert not fine["feasible_between_samples"]
+    assert fine["max_violation_fine"] > 100 and fine["worst_constraint_fine"].startswith("bounds.input.omega upper")
+    assert fine["max_violation_fine"] > coarse["max_violation_fine"]
+    for bad in [0, -1, 1.5, True, "10", 10**7]:
+        with pytest.raises(ValueError, match="^check_grid"):
+            s.evaluate(turning, check_grid=bad)
+
+
 @pytest.mark.parametrize("name", ["unicycle", "quadrotor"])
 def test_evaluate_fields(name):
     _, n, _, _ = ROBOTS[name]
     s = flatsense.Scenario.load(name)
     e = s.evaluate(s.plan("as").control_points)
     assert set(e) == {"methods", "feasible", "max_violation", "worst_constraint", "path_length", "initial_state",
-                      "final_state"}
+                      "final_state", "check_grid", "max_violation_fine", "worst_constraint_fine",
+                      "feasible_between_samples"}
+    # a plan the planner calls converged holds its bounds between the samples, at 10x and 100x
+    assert e["check_grid"] == 10 and e["feasible_between_samples"] and e["max_violation_fine"] <= 1e-6
     assert list(e["methods"]) == flatsense.METHODS
     for method in e["methods"].values():
         assert method["error"] is None

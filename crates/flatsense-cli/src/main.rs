@@ -29,6 +29,10 @@ enum Command {
         /// print one JSON object instead of tables
         #[arg(long)]
         json: bool,
+        /// check the constraints on a grid this many times finer than the half-step samples too
+        /// (`max_violation_fine`, `worst_constraint_fine`)
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
+        check_grid: u64,
     },
     /// Solve Problem 1 for one method from a random feasible start or a given initial guess.
     Plan {
@@ -98,7 +102,9 @@ estimate on any path; the folder is written and its results.json holds the error
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Evaluate { scenario, plan, json } => commands::evaluate::run(&scenario, &plan, json),
+        Command::Evaluate { scenario, plan, json, check_grid } => {
+            commands::evaluate::run(&scenario, &plan, json, check_grid)
+        }
         Command::Plan { scenario, method, seed, initial_guess, out, json, svg } => commands::plan::run(
             &scenario,
             &method,

@@ -55,6 +55,12 @@ impl AnyProblem {
         with_problem!(self, |p| p.evaluate(points))
     }
 
+    /// Evaluates a path, checked on a grid `check_grid` times finer than the half-step samples
+    /// (see [`Problem::evaluate_on_grid`]).
+    pub fn evaluate_on_grid(&self, points: &[Vec<f64>], check_grid: usize) -> Result<Evaluation, Error> {
+        with_problem!(self, |p| p.evaluate_on_grid(points, check_grid))
+    }
+
     /// Plans with the scenario's NLopt settings from `guess` (see [`crate::plan::plan`]).
     pub fn plan(&self, method: Method, guess: InitialGuess<'_>) -> Result<PlanOutcome, Error> {
         with_problem!(self, |p| crate::plan::plan(p, method, guess))

@@ -1,8 +1,9 @@
-//! `flatsense evaluate <scenario> --plan <plan.json> [--json]`.
+//! `flatsense evaluate <scenario> --plan <plan.json> [--json] [--check-grid N]`.
 
+use super::plan::between_samples_json;
 use super::{load, num};
 use crate::plan_file::read_control_points;
-use anyhow::Result;
+use anyhow::{Result, anyhow};
 use flatsense::problem::Evaluation;
 use serde_json::{Value, json};
 use std::path::Path;
@@ -18,7 +19,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             (m.name().to_string(), value)
         })
         .collect();
-    json!({
+    let mut v = json!({
         "methods": methods,
         "feasible": e.feasible,
         "max_violation": e.max_violation,
@@ -26,14 +27,22 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         "path_length": e.path_length,
         "initial_state": e.initial_state,
         "final_state": e.final_state,
-    })
+    });
+    v["check_grid"] = json!(e.check_grid);
+    between_samples_json(&mut v, &e.between_samples);
+    v
 }
 
 /// Runs the subcommand.
-pub fn run(scenario: &str, plan: &Path, json: bool) -> Result<()> {
+pub fn run(scenario: &str, plan: &Path, json: bool, check_grid: u64) -> Result<()> {
     let (_, problem) = load(scenario)?;
     let points = read_control_points(plan)?;
-    let e = problem.evaluate(&points)?;
+    // the flag as the user wrote it, where the grid is too fine for the scenario's horizon
+    let grid = usize::try_from(check_grid).unwrap_or(usize::MAX);
+    let e = problem.evaluate_on_grid(&points, grid).map_err(|e| match e {
+        flatsense::Error::Invalid { field, message } if field == "check_grid" => anyhow!("--check-grid {message}"),
+        other => other.into(),
+    })?;
     if json {
         crate::outln!("{}", serde_json::to_string(&evaluation_json(&e))?);
         return Ok(());
@@ -50,6 +59,15 @@ pub fn run(scenario: &str, plan: &Path, json: bool) -> Result<()> {
         num(e.max_violation),
         if e.worst_constraint.is_empty() { String::new() } else { format!(" ({})", e.worst_constraint) }
     );
+    match &e.between_samples {
+        Ok(b) => crate::outln!(
+            "max_violation_fine {}{} (a grid {}x finer)",
+            num(b.max_violation),
+            if b.worst_constraint.is_empty() { String::new() } else { format!(" ({})", b.worst_constraint) },
+            e.check_grid
+        ),
+        Err(reason) => crate::outln!("max_violation_fine inf ({reason}; a grid {}x finer)", e.check_grid),
+    }
     crate::outln!("path_length     {} m", num(e.path_length));
     crate::outln!("initial_state   [{}]", e.initial_state.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "));
     crate::outln!("final_state     [{}]", e.final_state.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "));

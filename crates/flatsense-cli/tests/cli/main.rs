@@ -4,6 +4,7 @@
 mod common;
 
 mod bounded_inputs;
+mod check_grid;
 mod commands;
 mod experiment_folder;
 mod online;

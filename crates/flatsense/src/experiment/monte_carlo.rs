@@ -19,7 +19,7 @@ use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::online::Start;
 use crate::plan::{Decision, InitialGuess, NloptSolver, Status, initial_decision, solve};
-use crate::problem::{BetweenSamples, Problem};
+use crate::problem::{BetweenSamples, FINE_REFINEMENT, Problem};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use nalgebra::SVector;
@@ -183,7 +183,7 @@ where
 {
     let PathPlan { control_points, status, evaluations, solve_seconds, objective, message } = path.clone();
     let (mut objective, mut message) = (objective, message);
-    let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
+    let between_samples = problem.check_between_samples(&control_points, FINE_REFINEMENT).map_err(|e| e.to_string());
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let mut estimators = BTreeMap::new();
     let (mut lambda_min_gramian, mut lambda_min_gramian_as_fl) = (f64::NAN, f64::NAN);

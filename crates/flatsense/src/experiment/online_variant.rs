@@ -16,7 +16,7 @@ use crate::online::{
     DEFAULT_MAX_REPLAN_EVALUATIONS, DEFAULT_REPLAN_CONSTRAINT_TOLERANCE, DEFAULT_REPLAN_EVERY, DEFAULT_REPLAN_FTOL_REL,
     OnlineSettings, Start, closed_loop,
 };
-use crate::problem::Problem;
+use crate::problem::{FINE_REFINEMENT, Problem};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 use std::collections::BTreeMap;
@@ -73,7 +73,8 @@ where
     S: Sensor + Clone,
 {
     let mut message = plan.message.clone();
-    let between_samples = problem.check_between_samples(&plan.control_points).map_err(|e| e.to_string());
+    let between_samples =
+        problem.check_between_samples(&plan.control_points, FINE_REFINEMENT).map_err(|e| e.to_string());
     let mut estimators = BTreeMap::new();
     let mut traj = Trajectory::<f64, N, K, NE>::new();
     let sampled = problem

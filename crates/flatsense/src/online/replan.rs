@@ -187,7 +187,10 @@ where
         record.evaluations = outcome.evaluations;
         record.status = outcome.status.name().to_string();
         record.message = outcome.message.clone();
-        let feasible = outcome.max_violation <= FEASIBILITY_TOLERANCE && outcome.objective.is_finite();
+        // a replan applies only a plan that holds every bound between its samples too
+        let feasible = outcome.max_violation <= FEASIBILITY_TOLERANCE
+            && outcome.objective.is_finite()
+            && outcome.status != Status::InfeasibleBetweenSamples;
         record.objective_after = if feasible { outcome.objective } else { f64::NAN };
         if !feasible {
             record.decision = ReplanDecision::Infeasible;

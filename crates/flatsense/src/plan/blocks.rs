@@ -4,7 +4,7 @@
 //! The solver sees every block at every iteration, a few hundred rows instead of ~1800, and runs
 //! once (no screening rounds).
 
-use super::nlp::Nlp;
+use super::nlp::{Nlp, Refinement};
 
 /// `inner` with one constraint per block: the block's largest entry.
 pub struct BlockMaxima<'a> {
@@ -94,6 +94,14 @@ impl Nlp for BlockMaxima<'_> {
             *c = self.values[i];
         }
         Ok(f)
+    }
+    /// The inner problem's refinement; each row it adds is a block of its own.
+    fn refine(&mut self, x: &[f64]) -> Refinement {
+        let found = self.inner.refine(x);
+        let m = self.values.len();
+        self.blocks.extend((m..m + found.added).map(|i| vec![i]));
+        self.values.resize(m + found.added, 0.0);
+        found
     }
 }
 

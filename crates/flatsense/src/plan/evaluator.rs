@@ -1,7 +1,10 @@
 //! Objective and constraints of Problem 1 at a decision vector, with exact gradients: one
 //! forward pass of `W`-wide dual numbers per `W` variables gives the trajectory's tangents and the
 //! constraint Jacobian, and [`Problem::objective_gradient`] turns them into the objective's
-//! gradient by a reverse sweep through the Gramian.
+//! gradient by a reverse sweep through the Gramian. The rows at instants between the samples
+//! that refinement adds are in `between.rs`.
+
+mod between;
 
 use super::decision::Decision;
 use crate::error::Error;
@@ -9,7 +12,7 @@ use crate::gramian::CoefficientSensitivities;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::{Spectrum, spectrum};
-use crate::problem::{ConstraintKind, Problem};
+use crate::problem::{BetweenRow, ConstraintKind, FineGrid, Problem};
 use crate::real::{Grad, derivative_of, unit};
 use crate::sensor::{BuiltinSensor, Sensor};
 use crate::timing::JetTangents;
@@ -32,6 +35,11 @@ pub struct Evaluator<'a, M, const N: usize, const K: usize, const NE: usize, S =
     adjoint: CoefficientSensitivities<N>,
     /// what each constraint bounds, at which sample ([`Problem::constraint_kinds`])
     kinds: Vec<(ConstraintKind, usize)>,
+    /// the rows at instants between the samples, after the sample rows (added by
+    /// [`Self::refine`])
+    between: Vec<BetweenRow>,
+    /// the work memory of the check between the samples (built on the first [`Self::refine`])
+    fine: Option<FineGrid<N, K, NE>>,
     /// the Jacobian rows selected in the last [`Self::evaluate_with_selected_rows`]
     rows: Vec<usize>,
     /// the samples whose states those rows (and the objective's end points) need, for a partial
@@ -93,6 +101,8 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
             passes: PassBuffers::default(),
             adjoint: CoefficientSensitivities::default(),
             kinds: problem.constraint_kinds(),
+            between: Vec::new(),
+            fine: None,
             rows: Vec::new(),
             wanted: Vec::new(),
             valued: None,
@@ -115,14 +125,26 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
         self.problem
     }
 
-    /// Number of inequality constraints.
+    /// Number of inequality constraints: the rows at the samples, then those between them.
     pub fn constraint_count(&self) -> usize {
-        self.kinds.len()
+        self.kinds.len() + self.between.len()
     }
 
-    /// A readable name of constraint `i` ([`Problem::constraint_label`]; `None` past the last).
+    /// A readable name of constraint `i` ([`Problem::constraint_label`],
+    /// [`Problem::between_label`]; `None` past the last).
     pub fn constraint_name(&self, i: usize) -> Option<String> {
-        self.kinds.get(i).map(|&(kind, sample)| self.problem.constraint_label(kind, sample))
+        match self.kinds.get(i) {
+            Some(&(kind, sample)) => Some(self.problem.constraint_label(kind, sample)),
+            None => self.between.get(i - self.kinds.len()).map(|row| self.problem.between_label(row)),
+        }
+    }
+
+    /// A typical magnitude of each constraint ([`Problem::constraint_scales`], then the rows
+    /// between the samples).
+    pub fn constraint_scales(&self) -> Vec<f64> {
+        let mut scales = self.problem.constraint_scales();
+        scales.extend(self.between.iter().map(|row| self.problem.constraint_scale(row.kind)));
+        scales
     }
 
     /// Constraint values of the last evaluation.
@@ -157,6 +179,8 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
         let g = self.problem.gramian(self.method, &self.trajectory)?;
         let s = spectrum(&g, self.problem.mu)?;
         self.problem.constraints(&self.trajectory, &mut self.constraints);
+        let values = &mut self.constraints;
+        self.problem.between_rows(&self.sampler, &self.points, &self.trajectory, &self.between, |g| values.push(g))?;
         check_finite(&self.constraints)?;
         self.valued = Some(s);
         self.valued_at.clear();
@@ -257,11 +281,13 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
         let mut write = |out: &mut [f64], c: &Grad<W>| finite &= write_derivative(out, c);
         match rows {
             Rows::All(jacobian) => {
-                self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| {
+                let mut sink = |c: Grad<W>| {
                     let row = values.len() * n + offset;
                     write(&mut jacobian[row..row + seeded], &c);
                     values.push(c.re);
-                });
+                };
+                self.problem.for_each_constraint(&buf.trajectory, &mut sink);
+                self.problem.between_rows(&self.sampler, &buf.points, &buf.trajectory, &self.between, sink)?;
                 check_finite(values)?;
                 if !finite {
                     check_finite(jacobian)?;
@@ -269,13 +295,20 @@ impl<'a, M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, con
             }
             Rows::Selected { select, jacobian } => {
                 self.problem.for_each_constraint(&buf.trajectory, |c: Grad<W>| values.push(c.re));
+                let mut between = Vec::with_capacity(self.between.len());
+                self.problem.between_rows(&self.sampler, &buf.points, &buf.trajectory, &self.between, |c| {
+                    values.push(c.re);
+                    between.push(c);
+                })?;
                 check_finite(values)?;
                 if offset == 0 {
                     select(values, &mut self.rows);
                 }
                 for (k, &i) in self.rows.iter().enumerate() {
-                    let (kind, sample) = self.kinds[i];
-                    let c = self.problem.constraint_at(&buf.trajectory, kind, sample);
+                    let c = match self.kinds.get(i) {
+                        Some(&(kind, sample)) => self.problem.constraint_at(&buf.trajectory, kind, sample),
+                        None => between[i - self.kinds.len()],
+                    };
                     write(&mut jacobian[k * n + offset..k * n + offset + seeded], &c);
                 }
                 if !finite {
@@ -315,7 +348,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
             select(&self.constraints, &mut self.rows);
             self.wanted.clear();
             self.wanted.extend([0, self.trajectory.last()]);
-            let needed = self.rows.iter().map(|&i| self.kinds[i]).filter(|k| problem.needs_states(k.0));
+            let needed = self.rows.iter().filter_map(|&i| self.kinds.get(i)).filter(|k| problem.needs_states(k.0));
             self.wanted.extend(needed.map(|k| k.1));
             self.wanted.sort_unstable();
             self.wanted.dedup();
@@ -333,11 +366,24 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         let seeded = W.min(n - offset);
         gradient[offset..offset + seeded].copy_from_slice(&d.as_slice()[..seeded]);
         let mut finite = true;
+        let between = between::selected(
+            problem,
+            &self.sampler,
+            &buf.points,
+            &self.trajectory,
+            &self.between,
+            &self.rows,
+            self.kinds.len(),
+        )?;
         for (k, &i) in self.rows.iter().enumerate() {
-            let (kind, sample) = self.kinds[i];
-            let missing =
-                || Error::Invalid { field: "constraint".into(), message: format!("{i} has no sampled state") };
-            let c = problem.partial_constraint_at(&buf.partial, kind, sample).ok_or_else(missing)?;
+            let c = match self.kinds.get(i) {
+                Some(&(kind, sample)) => {
+                    let missing =
+                        || Error::Invalid { field: "constraint".into(), message: format!("{i} has no sampled state") };
+                    problem.partial_constraint_at(&buf.partial, kind, sample).ok_or_else(missing)?
+                }
+                None => between.iter().find(|b| b.0 == i).map(|b| b.1).unwrap_or(Grad::<W>::from_re(f64::NAN)),
+            };
             finite &= write_derivative(&mut jacobian[k * n + offset..k * n + offset + seeded], &c);
         }
         if !finite {

@@ -46,8 +46,8 @@ impl RunSetup {
 
 /// The constraint rows NLopt sees (`solver.constraint_rows = "screened"`), with each row's scale.
 pub(super) struct WorkingSet {
-    rows: Vec<usize>,
-    scales: Vec<f64>,
+    pub(super) rows: Vec<usize>,
+    pub(super) scales: Vec<f64>,
 }
 
 impl NlpSolver for NloptSolver {
@@ -69,9 +69,9 @@ impl NlpSolver for NloptSolver {
     fn solve(&self, nlp: &mut dyn Nlp, x0: &[f64]) -> SolveOutcome {
         let started = Instant::now();
         let mut budget = Budget::new(&self.settings, started);
-        let m = nlp.constraint_count();
         let (lower, upper) = nlp.bounds();
         let x0: Vec<f64> = x0.iter().zip(lower.iter().zip(&upper)).map(|(v, (lo, hi))| v.clamp(*lo, *hi)).collect();
+        let m = nlp.constraint_count();
         let mut seed = EvaluationCache::new(nlp, self.feasibility_tolerance());
         // the start's evaluation chooses the working set and is the first run's first point
         let mut working = match nlp.constraint_scales().filter(|s| s.len() == m) {
@@ -92,6 +92,7 @@ impl NlpSolver for NloptSolver {
         if self.settings.rescue_stalls && f0.is_finite() && f0 != 0.0 && best.status != Status::Infeasible {
             self.rescue(nlp, f0, &mut best, &mut working, &mut budget);
         }
+        let between_samples = self.refinements(nlp, &mut best, floor.map(|f| (&x0[..], f)), &mut working, &mut budget);
         // (a start the first run evaluated needs no second look)
         let floor = match start_evaluated {
             true => floor,
@@ -110,6 +111,10 @@ impl NlpSolver for NloptSolver {
             && !matches!(best.status, Status::Infeasible | Status::NumericalFailure)
         {
             best.status = limit;
+        }
+        if let Some(message) = between_samples {
+            best.status = Status::InfeasibleBetweenSamples;
+            best.message = Some(message);
         }
         if best.status == Status::Converged {
             // errors at trial points the line searches stepped back from are not notes of a solve
@@ -164,7 +169,7 @@ impl Run<'_> {
 impl NloptSolver {
     /// A point counts as feasible (for the best point returned) within the library's feasibility
     /// tolerance; NLopt works to the tighter `solver.constraint_tolerance`.
-    fn feasibility_tolerance(&self) -> f64 {
+    pub(super) fn feasibility_tolerance(&self) -> f64 {
         self.settings.constraint_tolerance.max(1e-12).max(FEASIBILITY_TOLERANCE)
     }
 

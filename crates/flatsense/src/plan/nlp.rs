@@ -70,6 +70,25 @@ pub trait Nlp {
     fn values_match_selected(&self) -> bool {
         false
     }
+    /// Checks `x` against the constraints the rows only sample (a bound that must hold at every
+    /// instant, constrained at some), and appends rows where it fails (after the others, so that
+    /// the indices of the rows before stay valid). The default: no such constraint, nothing added.
+    fn refine(&mut self, x: &[f64]) -> Refinement {
+        let _ = x;
+        Refinement::default()
+    }
+}
+
+/// What [`Nlp::refine`] found at a point.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Refinement {
+    /// the largest violation of the constraints between the rows (0 when none; infinite when
+    /// they cannot be checked there)
+    pub violation: f64,
+    /// how many rows were appended
+    pub added: usize,
+    /// which constraint the violation is of, where (empty when none)
+    pub worst: String,
 }
 
 /// What a solver returns: always a status and the best point it knows.

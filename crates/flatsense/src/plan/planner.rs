@@ -13,7 +13,7 @@ use crate::gramian::Method;
 use crate::model::FlatSystem;
 use crate::objective::spectrum;
 use crate::problem::Problem;
-use crate::problem::{BetweenSamples, ConstraintRows};
+use crate::problem::{BetweenSamples, ConstraintRows, FINE_REFINEMENT};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
 
@@ -83,7 +83,7 @@ where
     let initial_guess = rows(&evaluator.control_points(x0));
     let outcome = optimise_with(&mut evaluator, solver, x0, observer);
     let control_points = rows(&evaluator.control_points(&outcome.x));
-    let between_samples = problem.check_between_samples(&control_points).map_err(|e| e.to_string());
+    let between_samples = problem.check_between_samples(&control_points, FINE_REFINEMENT).map_err(|e| e.to_string());
     // spectra at the plan (the exact Gramian too)
     let (lambda_min, lambda_min_as) = match evaluator.evaluate(&outcome.x) {
         Ok(s) => {

@@ -3,7 +3,7 @@
 //! (for tracing a solve, or counting what it asked for).
 
 use super::evaluator::Evaluator;
-use super::nlp::Nlp;
+use super::nlp::{Nlp, Refinement};
 use crate::error::Error;
 use crate::model::FlatSystem;
 use crate::objective::Spectrum;
@@ -131,7 +131,11 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         self.finish(x, result, constraints, Some(gradient))
     }
     fn constraint_scales(&self) -> Option<Vec<f64>> {
-        self.screened.then(|| self.evaluator.problem().constraint_scales())
+        self.screened.then(|| self.evaluator.constraint_scales())
+    }
+    /// The bounds between the samples ([`Evaluator::refine`]).
+    fn refine(&mut self, x: &[f64]) -> Refinement {
+        self.evaluator.refine(x)
     }
     fn values_match_selected(&self) -> bool {
         self.lazy && self.evaluator.values_match_selected_rows()

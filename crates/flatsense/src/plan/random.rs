@@ -5,8 +5,10 @@
 //! bounds, any other (quadrotor `thrust_rate`) set to 0. The free control points follow a Gaussian
 //! random walk from the last pinned control point, `P_{k+1} = P_k + random.step * N(0, I)`, clamped
 //! to the decision box (under the constant-speed law this is the shape curve, which is then scaled
-//! to length `speed T`, see [`super::decision`]). A draw is accepted when every constraint of Problem 1 holds (`g <= 1e-9`) and the path can be
-//! evaluated (no marker on the path); otherwise it is drawn again, up to `random.max_attempts`.
+//! to length `speed T`, see [`super::decision`]). A draw is accepted when every constraint of
+//! Problem 1 holds (`g <= 1e-9`) at the samples and between them
+//! ([`Problem::locate_between_samples`]) and the path can be evaluated (no marker on the path);
+//! otherwise it is drawn again, up to `random.max_attempts`.
 
 use super::decision::{Decision, Pinning, extra_bounds};
 use crate::error::Error;
@@ -88,6 +90,7 @@ where
     let full_steps = sampler.horizon().steps;
     let mut screen = sampler.prefix(full_steps / 3);
     let mut traj = Trajectory::<f64, N, K, NE>::new();
+    let mut fine = problem.fine_grid();
     let mut points = Vec::new();
     let mut g = Vec::new();
     let feasible = |traj: &Trajectory<f64, N, K, NE>, g: &mut Vec<f64>| {
@@ -103,7 +106,10 @@ where
         {
             continue;
         }
-        if sampler.sample(&problem.model, &points, &mut traj).is_ok() && feasible(&traj, &mut g) {
+        if sampler.sample(&problem.model, &points, &mut traj).is_ok()
+            && feasible(&traj, &mut g)
+            && problem.locate_between_samples(&mut fine, &points).is_ok_and(|found| found.max_violation <= 1e-9)
+        {
             return Ok(x);
         }
     }

@@ -14,6 +14,10 @@ pub enum Status {
     TimeLimit,
     /// No feasible point was found.
     Infeasible,
+    /// The solver's points exceeded a bound between the samples after every refinement round
+    /// (or its budget ran out first): the point returned is the best one that holds every bound
+    /// between its samples (the start, when it does), else the last one.
+    InfeasibleBetweenSamples,
     /// The solver failed (NaN, singular subproblem, or a path through a singularity it could not
     /// leave); the best feasible point found is returned.
     NumericalFailure,
@@ -23,13 +27,14 @@ pub enum Status {
 
 impl Status {
     /// The JSON name (`converged`, `iteration_limit`, `time_limit`, `infeasible`,
-    /// `numerical_failure`, `initial`).
+    /// `infeasible_between_samples`, `numerical_failure`, `initial`).
     pub fn name(self) -> &'static str {
         match self {
             Status::Converged => "converged",
             Status::IterationLimit => "iteration_limit",
             Status::TimeLimit => "time_limit",
             Status::Infeasible => "infeasible",
+            Status::InfeasibleBetweenSamples => "infeasible_between_samples",
             Status::NumericalFailure => "numerical_failure",
             Status::Initial => "initial",
         }

@@ -24,7 +24,15 @@ pub enum ConstraintKind {
     Singularity,
     /// curve length `>= speed T` (constant-speed law only)
     CurveLength,
+    /// the least parametric speed `||gamma'(s)||` on polynomial piece `k` of the curve `>=`
+    /// [`PARAMETRIC_SPEED_SHARE`] `speed T` (constant-speed law only; in `m^2` as `||gamma'||^2`)
+    ParametricSpeed(usize),
 }
+
+/// The constant-speed law's guard: the curve's parametric speed `||gamma'(s)||` stays above this
+/// share of its mean `speed T` everywhere on the curve (where it nearly vanishes, the law turns
+/// the robot back between two samples).
+pub const PARAMETRIC_SPEED_SHARE: f64 = 0.2;
 
 impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
     /// The constraints `g <= 0` of Problem 1 (in constraint units), at every half-step sample
@@ -54,6 +62,10 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         }
         if let TimingLaw::ConstantSpeed { speed } = self.law {
             sink(below(traj.jets.curve_length, speed * self.horizon.duration));
+            let floor = (PARAMETRIC_SPEED_SHARE * speed * self.horizon.duration).powi(2);
+            for k in 0..traj.jets.piece_count() {
+                sink(below(traj.jets.least_parametric_speed(k), floor));
+            }
         }
     }
 
@@ -66,6 +78,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
             ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[sample][c],
             ConstraintKind::Singularity => traj.margin[sample],
             ConstraintKind::CurveLength => traj.jets.curve_length,
+            ConstraintKind::ParametricSpeed(k) => traj.jets.least_parametric_speed(k),
         };
         self.bound(kind, value)
     }
@@ -88,6 +101,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
             ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => traj.input[at()?][c],
             ConstraintKind::Singularity => traj.margin[at()?],
             ConstraintKind::CurveLength => traj.flat.curve_length?,
+            ConstraintKind::ParametricSpeed(_) => return None,
         };
         Some(self.bound(kind, value))
     }
@@ -97,7 +111,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     pub(crate) fn needs_states(&self, kind: ConstraintKind) -> bool {
         match kind {
             ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => self.flat_slot(c).is_none(),
-            ConstraintKind::CurveLength => false,
+            ConstraintKind::CurveLength | ConstraintKind::ParametricSpeed(_) => false,
             _ => true,
         }
     }
@@ -112,7 +126,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     }
 
     /// `g = bound - value` or `value - bound` for the bound `kind` puts on `value`.
-    fn bound<T: Real>(&self, kind: ConstraintKind, value: T) -> T {
+    pub(super) fn bound<T: Real>(&self, kind: ConstraintKind, value: T) -> T {
         let bound = |bounds: &[(usize, f64, f64)], c: usize| {
             bounds.iter().find(|b| b.0 == c).map_or((f64::NAN, f64::NAN), |&(_, lo, hi)| (lo, hi))
         };
@@ -124,6 +138,12 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
             ConstraintKind::Singularity => below(value, self.singularity_margin),
             ConstraintKind::CurveLength => match self.law {
                 TimingLaw::ConstantSpeed { speed } => below(value, speed * self.horizon.duration),
+                TimingLaw::Uniform => T::cst(f64::NAN),
+            },
+            ConstraintKind::ParametricSpeed(_) => match self.law {
+                TimingLaw::ConstantSpeed { speed } => {
+                    below(value, (PARAMETRIC_SPEED_SHARE * speed * self.horizon.duration).powi(2))
+                }
                 TimingLaw::Uniform => T::cst(f64::NAN),
             },
         }
@@ -145,6 +165,10 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         }
         if matches!(self.law, TimingLaw::ConstantSpeed { .. }) {
             out.push((ConstraintKind::CurveLength, self.horizon.samples() - 1));
+            let last = self.horizon.samples() - 1;
+            out.extend(
+                (0..self.spline.count() - self.spline.degree()).map(|k| (ConstraintKind::ParametricSpeed(k), last)),
+            );
         }
         out
     }
@@ -205,42 +229,55 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     /// width of the bound (state, input), the singularity margin, `speed T` for the curve length.
     /// The solver screens out constraints far from active relative to it.
     pub fn constraint_scales(&self) -> Vec<f64> {
+        self.constraint_kinds().into_iter().map(|(kind, _)| self.constraint_scale(kind)).collect()
+    }
+
+    /// The typical magnitude of a constraint of `kind` ([`Self::constraint_scales`]).
+    pub fn constraint_scale(&self, kind: ConstraintKind) -> f64 {
         let width = |bounds: &[(usize, f64, f64)], c: usize| {
             bounds.iter().find(|b| b.0 == c).map_or(1.0, |&(_, lo, hi)| (hi - lo).abs().max(1e-6))
         };
-        self.constraint_kinds()
-            .into_iter()
-            .map(|(kind, _)| match kind {
-                ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => width(&self.state_bounds, c),
-                ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => width(&self.input_bounds, c),
-                ConstraintKind::Singularity => self.singularity_margin.abs().max(1e-6),
-                ConstraintKind::CurveLength => match self.law {
-                    TimingLaw::ConstantSpeed { speed } => (speed * self.horizon.duration).abs().max(1e-6),
-                    TimingLaw::Uniform => 1.0,
-                },
-            })
-            .collect()
+        match kind {
+            ConstraintKind::StateLower(c) | ConstraintKind::StateUpper(c) => width(&self.state_bounds, c),
+            ConstraintKind::InputLower(c) | ConstraintKind::InputUpper(c) => width(&self.input_bounds, c),
+            ConstraintKind::Singularity => self.singularity_margin.abs().max(1e-6),
+            ConstraintKind::CurveLength => match self.law {
+                TimingLaw::ConstantSpeed { speed } => (speed * self.horizon.duration).abs().max(1e-6),
+                TimingLaw::Uniform => 1.0,
+            },
+            ConstraintKind::ParametricSpeed(_) => match self.law {
+                TimingLaw::ConstantSpeed { speed } => {
+                    (PARAMETRIC_SPEED_SHARE * speed * self.horizon.duration).powi(2).max(1e-6)
+                }
+                TimingLaw::Uniform => 1.0,
+            },
+        }
     }
 
     /// A readable name of a constraint at half-step sample `sample`
     /// (`"bounds.state.x upper at t = 3.20 s"`).
     pub fn constraint_label(&self, kind: ConstraintKind, sample: usize) -> String {
-        let t = self.horizon.time(sample);
         match kind {
-            ConstraintKind::StateLower(c) => {
-                format!("bounds.state.{} lower at t = {t:.2} s", self.model.state_names()[c])
-            }
-            ConstraintKind::StateUpper(c) => {
-                format!("bounds.state.{} upper at t = {t:.2} s", self.model.state_names()[c])
-            }
-            ConstraintKind::InputLower(c) => {
-                format!("bounds.input.{} lower at t = {t:.2} s", self.model.input_names()[c])
-            }
-            ConstraintKind::InputUpper(c) => {
-                format!("bounds.input.{} upper at t = {t:.2} s", self.model.input_names()[c])
-            }
-            ConstraintKind::Singularity => format!("bounds.singularity_margin at t = {t:.2} s"),
             ConstraintKind::CurveLength => "curve length >= speed * T".to_string(),
+            ConstraintKind::ParametricSpeed(_) => self.constraint_name(kind),
+            _ => {
+                // as many decimals as tell the half steps apart (at least 2)
+                let decimals = (-(0.5 * self.horizon.step).log10()).ceil().clamp(2.0, 9.0) as usize;
+                format!("{} at t = {:.*} s", self.constraint_name(kind), decimals, self.horizon.time(sample))
+            }
+        }
+    }
+
+    /// The bound a constraint of `kind` names (`"bounds.state.x upper"`).
+    pub fn constraint_name(&self, kind: ConstraintKind) -> String {
+        match kind {
+            ConstraintKind::StateLower(c) => format!("bounds.state.{} lower", self.model.state_names()[c]),
+            ConstraintKind::StateUpper(c) => format!("bounds.state.{} upper", self.model.state_names()[c]),
+            ConstraintKind::InputLower(c) => format!("bounds.input.{} lower", self.model.input_names()[c]),
+            ConstraintKind::InputUpper(c) => format!("bounds.input.{} upper", self.model.input_names()[c]),
+            ConstraintKind::Singularity => "bounds.singularity_margin".to_string(),
+            ConstraintKind::CurveLength => "curve length >= speed * T".to_string(),
+            ConstraintKind::ParametricSpeed(k) => format!("timing guard: parametric speed on piece {k}"),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Everything `flatsense evaluate` reports about a path: every method's Gramian and spectrum,
 //! the largest constraint violation (the start mismatch included) and the path's geometry.
 
-use super::{FEASIBILITY_TOLERANCE, Problem};
+use super::{BetweenSamples, FEASIBILITY_TOLERANCE, FINE_REFINEMENT, Problem};
 use crate::error::Error;
 use crate::gramian::Method;
 use crate::model::FlatSystem;
@@ -59,6 +59,11 @@ pub struct Evaluation {
     pub final_state: Vec<f64>,
     /// sampled positions at `t_0..t_N`, m
     pub positions: Vec<[f64; 2]>,
+    /// how many times finer than the half-step samples the grid of `between_samples` is
+    pub check_grid: usize,
+    /// the constraints on that grid ([`Problem::check_between_samples`]), or why it could not be
+    /// sampled (a flatness singularity between the samples: a violation too)
+    pub between_samples: Result<BetweenSamples, String>,
 }
 
 impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
@@ -67,7 +72,17 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     /// (control points that do not fit, a flatness singularity); a Gramian that cannot be computed
     /// along it is reported as its method's error, beside the constraints.
     pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
-        let points = self.control_points(points)?;
+        self.evaluate_on_grid(points, FINE_REFINEMENT)
+    }
+
+    /// [`Self::evaluate`], with the constraints checked on a grid `check_grid` times finer than
+    /// the half-step samples too ([`Problem::check_between_samples`]). `Err` naming `check_grid`
+    /// when that grid is 0 or has more than [`super::MAX_CHECK_SAMPLES`] samples.
+    pub fn evaluate_on_grid(&self, points: &[Vec<f64>], check_grid: usize) -> Result<Evaluation, Error> {
+        self.check_grid_size(check_grid)?;
+        let rows = points;
+        let points = self.control_points(rows)?;
+        let between_samples = self.check_between_samples(rows, check_grid).map_err(|e| e.to_string());
         let mut sampler = self.sampler();
         let mut traj = Trajectory::new();
         sampler.sample(&self.model, &points, &mut traj)?;
@@ -103,6 +118,8 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
             initial_state: traj.state[0].iter().copied().collect(),
             final_state: traj.state[traj.last()].iter().copied().collect(),
             positions: traj.positions(),
+            check_grid,
+            between_samples,
         })
     }
 }

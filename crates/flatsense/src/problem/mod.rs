@@ -5,17 +5,21 @@
 //! - [`constraints`]: the constraints `g <= 0` at the half-step samples, their labels and blocks;
 //! - `gradient`: the objective's gradient along a dual trajectory, and the partial passes;
 //! - `evaluation`: every method's Gramian and the constraints at a given path;
-//! - `between_samples`: a plan's constraints on a grid ten times finer than the samples.
+//! - `between_samples`: a plan's constraints on a grid finer than the samples;
+//! - `refinement`: the maxima between the samples located, and the rows at instants the solver
+//!   adds where they exceed their bounds.
 
 mod between_samples;
 pub mod constraints;
 mod evaluation;
 mod gradient;
+mod refinement;
 mod spec;
 
-pub use between_samples::{BetweenSamples, FINE_REFINEMENT};
+pub use between_samples::{BetweenSamples, FINE_REFINEMENT, MAX_CHECK_SAMPLES};
 pub use constraints::ConstraintKind;
 pub use evaluation::{Evaluation, MethodEvaluation};
+pub use refinement::{BetweenRow, FineGrid, LocatedMaxima};
 pub use spec::{Algorithm, ConstraintRows, DEFAULT_MAX_EVALUATIONS, ProblemSpec, RandomConfig, SolverConfig};
 
 use crate::Real;

@@ -78,7 +78,8 @@ impl<T: Real, const K: usize> Piecewise<T, K> {
         self.evaluate_piece(k, s, out);
     }
 
-    fn evaluate_piece(&self, k: usize, s: f64, out: &mut [SVector<T, K>]) {
+    /// `gamma^(j)(s)` by the polynomial of piece `k` (whichever span holds `s`).
+    pub(crate) fn evaluate_piece(&self, k: usize, s: f64, out: &mut [SVector<T, K>]) {
         let p1 = self.degree + 1;
         let c = &self.coeffs[k * p1..(k + 1) * p1];
         // `x` and the factorials are plain numbers: dual-times-f64 products skip the product

@@ -73,7 +73,7 @@ pub(super) fn write_jets<T: Real, const K: usize>(
 /// Orders up to 2 (the unicycle's) in closed form: `xi' = speed gamma' / ||gamma'||`,
 /// `xi'' = speed^2 (gamma'' - gamma' (gamma' . gamma'') / ||gamma'||^2) / ||gamma'||^2`; higher
 /// orders by Taylor-series arithmetic. Writes `xi^(m)`, `m = 0..=order`, into `jet`.
-fn constant_speed_jet<T: Real, const K: usize>(
+pub(super) fn constant_speed_jet<T: Real, const K: usize>(
     gs: &[SVector<T, K>],
     speed: f64,
     order: usize,

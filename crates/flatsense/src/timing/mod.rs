@@ -4,10 +4,14 @@
 //! - `jets`: the jets and the [`JetSampler`] that computes them;
 //! - `uniform`: `s = t / T`, the jets as fixed linear maps of the control points;
 //! - `constant_speed`: the letter's arc-length law, on the quadrature of `arc_length`;
-//! - `reuse`: the derivative parts a gradient pass reuses and the jets a partial pass needs.
+//! - `reuse`: the derivative parts a gradient pass reuses and the jets a partial pass needs;
+//! - `instants`: the jets at curve parameters between the samples;
+//! - `guard`: the least parametric speed of each piece, the constant-speed law's guard.
 
 mod arc_length;
 mod constant_speed;
+mod guard;
+mod instants;
 mod jets;
 mod reuse;
 mod uniform;

@@ -3,11 +3,14 @@
 //!
 //! - [`Trajectory`]: the jets, states, inputs and margins at every half-step sample;
 //! - [`Sampler`]: builds them from control points (work memory allocated once);
-//! - `PartialTrajectory` and `FlatPath`: the few samples a partial gradient pass needs.
+//! - `PartialTrajectory` and `FlatPath`: the few samples a partial gradient pass needs;
+//! - [`InstantState`]: the states and inputs at instants between the samples.
 
+mod instant;
 mod partial;
 mod sampler;
 
+pub use instant::InstantState;
 pub(crate) use partial::{FlatPath, PartialTrajectory};
 pub use sampler::Sampler;
 

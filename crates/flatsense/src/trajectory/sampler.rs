@@ -46,6 +46,11 @@ impl Sampler {
         self.jets.law()
     }
 
+    /// The jets' sampler.
+    pub(super) fn jet_sampler(&self) -> &JetSampler {
+        &self.jets
+    }
+
     /// Samples the trajectory of `model` along the curve with control points `points`,
     /// reusing the buffers of `out`.
     pub fn sample<M, T, const N: usize, const K: usize, const NE: usize>(
@@ -173,18 +178,18 @@ pub(super) fn jet_eta<T: Real, const K: usize, const NE: usize>(jet: &[SVector<T
 }
 
 /// What the flatness maps give at one sample.
-struct SampleState<T, const K: usize, const NE: usize> {
-    extended_state: SVector<T, NE>,
-    extended_input: SVector<T, K>,
-    input: SVector<T, K>,
-    margin: T,
+pub(super) struct SampleState<T, const K: usize, const NE: usize> {
+    pub(super) extended_state: SVector<T, NE>,
+    pub(super) extended_input: SVector<T, K>,
+    pub(super) input: SVector<T, K>,
+    pub(super) margin: T,
 }
 
 /// The extended state, extended input, physical input and singularity margin at half-step sample
 /// `j` (time `time`) from its jet, each angle on the branch nearest `angles` (the extended state
 /// of the sample before, or the same sample's in a value pass; atan2 jumps by 2 pi, derivatives
 /// are unaffected).
-fn sample_state<M, T, const N: usize, const K: usize, const NE: usize>(
+pub(super) fn sample_state<M, T, const N: usize, const K: usize, const NE: usize>(
     model: &M,
     jet: &[SVector<T, K>],
     time: f64,

@@ -33,7 +33,8 @@ fn check_blocks<M: FlatSystem<N, K, NE>, const N: usize, const K: usize, const N
             let (kind, first) = kinds[block[0]];
             let quantity = problem.constrained_quantity(kind);
             let length = if matches!(quantity, ConstraintKind::StateLower(_)) { state_size } else { size };
-            assert!(first % length == 0 || kind == ConstraintKind::CurveLength, "{label}: starts at sample {first}");
+            let whole_path = matches!(kind, ConstraintKind::CurveLength | ConstraintKind::ParametricSpeed(_));
+            assert!(first % length == 0 || whole_path, "{label}: starts at sample {first}");
             for &i in block {
                 seen[i] += 1;
                 let (k, sample) = kinds[i];

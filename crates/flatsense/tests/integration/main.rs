@@ -4,6 +4,7 @@
 mod common;
 
 mod adjoint_gradients;
+mod between_samples;
 mod closed_loop;
 mod constraint_rows;
 mod ekf_consistency;

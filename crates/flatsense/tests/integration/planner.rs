@@ -342,37 +342,6 @@ fn an_initial_guess_that_disagrees_with_the_start_names_the_control_point() {
     }
 }
 
-#[test]
-fn plans_are_checked_between_their_samples() {
-    // the shipped example path holds every constraint on the fine grid too
-    let problem = unicycle_problem();
-    let path: Vec<Vec<f64>> = UNICYCLE_PATH.iter().map(|p| p.to_vec()).collect();
-    let fine = problem.check_between_samples(&path).expect("the fine grid samples");
-    assert!(fine.feasible(), "{fine:?}");
-    // an AS optimum of the unicycle experiment (seed 1, path 40) whose curve turns back within
-    // its last step: feasible at the solver's samples, far from it between them
-    let turning: Vec<Vec<f64>> = [
-        [14.0, 1.0],
-        [12.859979126503795, 0.9999999999999999],
-        [9.762994253212838, 2.204694071180362],
-        [7.396985452230262, 4.435667051573197],
-        [5.857362357450272, 6.504440999663604],
-        [6.168925230641866, 6.083065936453352],
-    ]
-    .iter()
-    .map(|p| p.to_vec())
-    .collect();
-    let at_samples = problem.evaluate(&turning).expect("the plan evaluates");
-    assert!(at_samples.feasible, "{} {:e}", at_samples.worst_constraint, at_samples.max_violation);
-    // (omega exceeds its bound by 2.73 rad/s at t = 9.84 s)
-    let fine = problem.check_between_samples(&turning).expect("the fine grid samples");
-    assert!(!fine.feasible() && fine.max_violation > 1.0, "{fine:?}");
-    assert!(fine.worst_constraint.starts_with("bounds.input.omega upper"), "{fine:?}");
-    // every plan of the planner carries the check
-    let o = flatsense::plan::plan(&problem, Method::As, InitialGuess::Random { seed: 1, index: 0 }).expect("a plan");
-    assert!(o.between_samples.is_ok(), "{:?}", o.between_samples);
-}
-
 /// `optimise` (the solver alone, what a replan runs) ends where `solve` does: the same point,
 /// objective, status and evaluations, on both constraint-row handlings.
 fn optimise_matches_solve<M, const N: usize, const K: usize, const NE: usize>(
