@@ -20,6 +20,7 @@ pub fn plan_json(o: &PlanOutcome) -> Value {
         "status": o.status.name(),
         "iterations": o.evaluations,
         "evaluations": o.evaluations,
+        "refinements": o.refinements,
         "solve_seconds": o.solve_seconds,
         "objective": o.objective,
         "lambda_min": o.lambda_min,

@@ -59,6 +59,10 @@ pub struct MethodResult {
     pub status: Status,
     /// objective evaluations (the `iterations` of the JSON outputs)
     pub evaluations: usize,
+    /// refinement rounds of the solve (the plan found exceeding a bound between its samples and
+    /// solved again; 0 for the random baseline)
+    #[serde(default)]
+    pub refinements: usize,
     /// solve wall time, s (0 for the random baseline)
     #[serde(with = "super::nan_as_null")]
     pub solve_seconds: f64,
@@ -105,6 +109,7 @@ pub(crate) struct PathPlan {
     pub control_points: Vec<Vec<f64>>,
     pub status: Status,
     pub evaluations: usize,
+    pub refinements: usize,
     pub solve_seconds: f64,
     /// `||G||_mu` of the plan's method (NaN for the random start: its `as` value is computed)
     pub objective: f64,
@@ -145,6 +150,7 @@ where
                     control_points: o.control_points,
                     status: o.status,
                     evaluations: o.evaluations,
+                    refinements: o.refinements,
                     solve_seconds: o.solve_seconds,
                     objective: o.objective,
                     message: o.message,
@@ -155,7 +161,15 @@ where
                 decision.control_points(problem, &x0, &mut pts);
                 let control_points: Vec<Vec<f64>> = pts.iter().map(|p| p.iter().copied().collect()).collect();
                 let (status, evaluations, solve_seconds, objective) = (Status::Initial, 0, 0.0, f64::NAN);
-                PathPlan { control_points, status, evaluations, solve_seconds, objective, message: None }
+                PathPlan {
+                    control_points,
+                    status,
+                    evaluations,
+                    refinements: 0,
+                    solve_seconds,
+                    objective,
+                    message: None,
+                }
             }
         };
         if settings.methods.contains(&method) {
@@ -181,7 +195,7 @@ fn measure_path<M, S: Sensor, const N: usize, const K: usize, const NE: usize>(
 where
     M: FlatSystem<N, K, NE>,
 {
-    let PathPlan { control_points, status, evaluations, solve_seconds, objective, message } = path.clone();
+    let PathPlan { control_points, status, evaluations, refinements, solve_seconds, objective, message } = path.clone();
     let (mut objective, mut message) = (objective, message);
     let between_samples = problem.check_between_samples(&control_points, FINE_REFINEMENT).map_err(|e| e.to_string());
     let mut traj = Trajectory::<f64, N, K, NE>::new();
@@ -228,6 +242,7 @@ where
         control_points,
         status,
         evaluations,
+        refinements,
         solve_seconds,
         objective,
         lambda_min_gramian,

@@ -105,6 +105,7 @@ where
         control_points: plan.control_points.clone(),
         status: plan.status,
         evaluations: replan_evaluations / per_run,
+        refinements: 0,
         solve_seconds: replan_seconds / per_run as f64,
         objective: plan.objective,
         lambda_min_gramian: f64::NAN,

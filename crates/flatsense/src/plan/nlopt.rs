@@ -29,18 +29,20 @@ fn algorithm(a: Algorithm) -> nlopt::Algorithm {
     }
 }
 
-/// How one NLopt run is set up: the objective's scale (`None`: unscaled), the algorithm and
-/// the most evaluations of each of its rounds (`None`: the budget's share of a run).
+/// How one NLopt run is set up: the objective's scale (`None`: unscaled), the algorithm, the
+/// most evaluations of each of its rounds (`None`: the budget's share of a run) and a trust
+/// region (`Some(share)`: each variable within `share` of its range of the run's start).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct RunSetup {
     pub(super) scale: Option<f64>,
     pub(super) method: Algorithm,
     pub(super) max_evaluations: Option<usize>,
+    pub(super) trust: Option<f64>,
 }
 
 impl RunSetup {
     pub(super) fn new(scale: Option<f64>, method: Algorithm) -> Self {
-        Self { scale, method, max_evaluations: None }
+        Self { scale, method, max_evaluations: None, trust: None }
     }
 }
 
@@ -101,8 +103,10 @@ impl NlpSolver for NloptSolver {
         best.start_objective = floor.map(|(f, _)| f);
         if let Some((f, violation)) = floor
             && (best.objective < f || best.objective.is_nan())
+            && nlp.refine(&x0).violation <= self.feasibility_tolerance()
         {
-            // never below the feasible start (a run that could not evaluate its start)
+            // never below the feasible start (a run that could not evaluate its start), when the
+            // start holds every bound between its samples too
             best.x = x0;
             best.objective = f;
             best.max_violation = violation;
@@ -242,7 +246,13 @@ impl NloptSolver {
         let start = Instant::now();
         let n = nlp.dimension();
         let mw = working.len();
-        let (lower, upper) = nlp.bounds();
+        let (mut lower, mut upper) = nlp.bounds();
+        if let Some(share) = setup.trust {
+            for ((lo, hi), &x) in lower.iter_mut().zip(upper.iter_mut()).zip(x0) {
+                let radius = share * (*hi - *lo);
+                (*lo, *hi) = ((x - radius).max(*lo), (x + radius).min(*hi));
+            }
+        }
         let tolerance = self.settings.constraint_tolerance.max(1e-12);
         let shared = RefCell::new(Run { nlp, cache, scale: 1.0 });
         // NLopt minimises -f; a point that cannot be evaluated returns +inf, which SLSQP's line
@@ -377,6 +387,7 @@ impl NloptSolver {
             max_violation,
             evaluations: cache.evaluations,
             start_objective: None,
+            refinements: 0,
             seconds: start.elapsed().as_secs_f64(),
             message: cache.message,
         };
@@ -401,6 +412,7 @@ fn skipped(x: &[f64], limit: Status) -> Attempt {
         max_violation: f64::NAN,
         evaluations: 0,
         start_objective: None,
+        refinements: 0,
         seconds: 0.0,
         message: None,
     };

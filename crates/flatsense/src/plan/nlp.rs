@@ -111,6 +111,9 @@ pub struct SolveOutcome {
     pub seconds: f64,
     /// the last evaluation error, if any
     pub message: Option<String>,
+    /// refinement rounds run ([`Nlp::refine`] found the point violating a constraint between
+    /// the rows and the solver ran again)
+    pub refinements: usize,
 }
 
 /// A constrained NLP solver.

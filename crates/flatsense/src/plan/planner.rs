@@ -26,6 +26,9 @@ pub struct PlanOutcome {
     pub status: Status,
     /// objective evaluations (the `iterations` of the JSON outputs)
     pub evaluations: usize,
+    /// refinement rounds: solver runs again after the plan was found exceeding a bound between
+    /// its samples
+    pub refinements: usize,
     /// wall time of the solve, s
     pub solve_seconds: f64,
     /// `||G||_mu` of the method's Gramian at the plan
@@ -97,6 +100,7 @@ where
         method,
         status: outcome.status,
         evaluations: outcome.evaluations,
+        refinements: outcome.refinements,
         solve_seconds: outcome.seconds,
         objective: outcome.objective,
         lambda_min,

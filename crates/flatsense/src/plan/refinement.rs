@@ -11,6 +11,11 @@ use super::status::Status;
 /// Refinement rounds of one solve at most.
 pub(super) const REFINEMENT_ROUNDS: usize = 8;
 
+/// The trust region of a refinement round's first run: each variable within this share of its
+/// range of the plan (the rows added are restored near it, not by a jump that SLSQP's identity
+/// Hessian does not come back from).
+const REFINEMENT_TRUST: f64 = 0.03;
+
 /// The share of the objective a refinement round may lose with the objective scaled to 1 before
 /// the unscaled objective is tried from the same point too.
 const REFINEMENT_LOSS: f64 = 0.01;
@@ -56,23 +61,26 @@ impl NloptSolver {
                 );
             }
             round += 1;
+            best.refinements = round;
             let m = nlp.constraint_count();
             working.rows.extend(m - found.added..m);
             match nlp.constraint_scales().filter(|s| s.len() == m) {
                 Some(scales) => working.scales = scales,
                 None => working.scales.resize(m, f64::INFINITY),
             }
-            // the objective scaled to 1 first: SLSQP's first step from its identity Hessian then
-            // mostly restores the rows added, near the plan; if that finds no feasible point or
-            // loses more than REFINEMENT_LOSS of the objective, the unscaled objective from the
-            // same point too, and the better of the two
+            // the objective scaled to 1 within a trust region first: SLSQP's first step from its
+            // identity Hessian then mostly restores the rows added, near the plan; if that finds
+            // no feasible point or loses more than REFINEMENT_LOSS of the objective, the unscaled
+            // objective from the same point too, and the better of the two
             let before = best.objective;
             let mut attempt: Option<Attempt> = None;
             for scale in [Some(1.0 / before.abs()), None] {
                 if budget.spent.is_some() {
                     break;
                 }
-                let setup = RunSetup::new(scale.filter(|s| s.is_finite()), self.settings.algorithm);
+                let trust = scale.map(|_| REFINEMENT_TRUST);
+                let setup =
+                    RunSetup { trust, ..RunSetup::new(scale.filter(|s| s.is_finite()), self.settings.algorithm) };
                 let next = self.screened(nlp, &best.x, None, setup, working, budget);
                 best.evaluations += next.outcome.evaluations;
                 best.seconds += next.outcome.seconds;
@@ -102,6 +110,7 @@ impl NloptSolver {
             *best = SolveOutcome {
                 evaluations,
                 seconds,
+                refinements: round,
                 message: attempt.outcome.message.clone().or(best.message.take()),
                 ..attempt.outcome
             };

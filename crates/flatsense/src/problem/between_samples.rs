@@ -60,7 +60,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         let fine = self.refined(grid);
         let points = fine.control_points(points)?;
         let mut traj = Trajectory::<f64, N, K, NE>::new();
-        fine.sampler().sample(&fine.model, &points, &mut traj)?;
+        fine.sampler().direct().sample(&fine.model, &points, &mut traj)?;
         let mut g = Vec::new();
         fine.constraints(&traj, &mut g);
         let (mut max_violation, mut worst_constraint) = (0.0, String::new());

@@ -103,7 +103,7 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
     pub fn fine_grid(&self) -> FineGrid<N, K, NE> {
         let horizon = self.refined(FINE_REFINEMENT).horizon;
         FineGrid {
-            sampler: Sampler::new(self.spline.clone(), self.law, horizon, NE / K),
+            sampler: Sampler::new(self.spline.clone(), self.law, horizon, NE / K).direct(),
             trajectory: Trajectory::new(),
             values: Vec::new(),
             states: Vec::new(),

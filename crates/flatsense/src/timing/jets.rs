@@ -89,12 +89,24 @@ pub struct JetSampler {
     /// `s(t_j)` of the constant-speed law
     pub(super) s: Vec<f64>,
     pub(super) uniform: UniformMaps,
+    /// whether the uniform law's jets are evaluated from the curve's polynomial pieces instead of
+    /// maps built for the samples (a sampler used once or twice: the checks between the samples)
+    pub(super) direct: bool,
 }
 
 impl JetSampler {
     /// A sampler of jets up to `order` for curves of `spline`, timed by `law` over `horizon`.
     pub fn new(spline: BSpline, law: TimingLaw, horizon: Horizon, order: usize) -> Self {
-        Self { spline, law, horizon, order, s: Vec::new(), uniform: UniformMaps::default() }
+        Self { spline, law, horizon, order, s: Vec::new(), uniform: UniformMaps::default(), direct: false }
+    }
+
+    /// The same sampler, evaluating the uniform law's jets from the curve's polynomial pieces at
+    /// every call instead of building maps for its samples once: the same jets to rounding, for a
+    /// sampler that samples a few times only (building the maps of a grid ten times finer cost
+    /// more than the solve it checked).
+    pub fn direct(mut self) -> Self {
+        self.direct = true;
+        self
     }
 
     /// The spline basis.
@@ -160,6 +172,10 @@ impl JetSampler {
         self.spline.piecewise(points, &mut pieces);
         out.curve_length = arc_length(&pieces, 0.0, 1.0);
         let written = match self.law {
+            TimingLaw::Uniform if self.direct => {
+                super::uniform::write_direct(&pieces, &self.horizon, n, out);
+                Ok(())
+            }
             TimingLaw::Uniform => {
                 self.uniform.prepare(&self.spline, &self.horizon, order, n);
                 self.uniform.write(self.spline.degree(), points, n, out);

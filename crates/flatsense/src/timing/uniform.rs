@@ -4,7 +4,8 @@
 use super::{Jets, KNOT_SNAP};
 use crate::Real;
 use crate::horizon::Horizon;
-use crate::spline::{BSpline, combine};
+use crate::spline::{BSpline, Piecewise, combine};
+use crate::taylor::MAX_ORDER;
 use nalgebra::SVector;
 
 /// Under [`TimingLaw::Uniform`] the samples sit at fixed curve parameters `s_j = t_j / T`, so
@@ -85,6 +86,42 @@ impl UniformMaps {
             out.left_values.resize(start + width, SVector::zeros());
             apply_map(weights, *first, points, &mut out.left_values[start..]);
             out.left.push(*j);
+        }
+    }
+}
+
+/// The jets of the first `n` samples of the curve in piecewise form `pieces` under the uniform law,
+/// evaluated from the pieces (`xi^(m)(t_j) = T^-m gamma^(m)(t_j / T)`), into `out` (shaped by the
+/// caller); a sample within [`KNOT_SNAP`] of a knot lies on it, its left limit kept apart.
+pub(super) fn write_direct<T: Real, const K: usize>(
+    pieces: &Piecewise<T, K>,
+    horizon: &Horizon,
+    n: usize,
+    out: &mut Jets<T, K>,
+) {
+    let width = out.order + 1;
+    let inv_t = 1.0 / horizon.duration;
+    let mut g = [SVector::<T, K>::zeros(); MAX_ORDER + 1];
+    let scale = |g: &[SVector<T, K>], jet: &mut [SVector<T, K>]| {
+        let mut factor = 1.0;
+        for (o, gm) in jet.iter_mut().zip(g) {
+            *o = gm.map(|x| x * factor);
+            factor *= inv_t;
+        }
+    };
+    for j in 0..n {
+        let s = horizon.time(j) * inv_t;
+        let knot = pieces.break_near(s, KNOT_SNAP);
+        let s = knot.unwrap_or(s);
+        pieces.evaluate(s, &mut g[..width]);
+        scale(&g[..width], &mut out.values[j * width..(j + 1) * width]);
+        out.s.push(T::cst(s));
+        if knot.is_some() {
+            pieces.evaluate_left(s, &mut g[..width]);
+            let start = out.left_values.len();
+            out.left_values.resize(start + width, SVector::zeros());
+            scale(&g[..width], &mut out.left_values[start..]);
+            out.left.push(j);
         }
     }
 }

@@ -23,6 +23,12 @@ impl Sampler {
         Self { jets: JetSampler::new(spline, law, horizon, order) }
     }
 
+    /// The same sampler, evaluating the uniform law's jets from the curve's pieces at every call
+    /// ([`JetSampler::direct`]): for a sampler that samples a few times only.
+    pub fn direct(self) -> Self {
+        Self { jets: self.jets.direct() }
+    }
+
     /// The spline basis.
     pub fn spline(&self) -> &BSpline {
         self.jets.spline()

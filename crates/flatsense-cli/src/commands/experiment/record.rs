@@ -95,6 +95,7 @@ fn method_json(r: &MethodResult, estimators: &[EstimatorKind]) -> Value {
         "status": r.status.name(),
         "iterations": r.evaluations,
         "evaluations": r.evaluations,
+        "refinements": r.refinements,
         "solve_seconds": r.solve_seconds,
         "objective": r.objective,
         "lambda_min_gramian": r.lambda_min_gramian,
