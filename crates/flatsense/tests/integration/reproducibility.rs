@@ -157,6 +157,7 @@ fn result(
         control_points: vec![vec![0.0, 0.0]; 6],
         status,
         evaluations: 10,
+        refinements: 0,
         solve_seconds,
         objective: 1.0,
         lambda_min_gramian,
