@@ -70,6 +70,9 @@ class Plan:
     def evaluations(self) -> int:
         """Objective evaluations of the solve."""
     @property
+    def refinements(self) -> int:
+        """Re-solves that added rows where the plan broke a bound between its samples."""
+    @property
     def solve_seconds(self) -> float:
         """Wall time of the solve, s."""
     @property

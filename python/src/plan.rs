@@ -40,7 +40,7 @@ impl PyPlan {
     }
 
     /// How the solve ended: `converged`, `iteration_limit`, `time_limit`, `infeasible`,
-    /// `numerical_failure` or `initial`.
+    /// `infeasible_between_samples`, `numerical_failure` or `initial`.
     #[getter]
     fn status(&self) -> &'static str {
         self.outcome.status.name()
@@ -50,6 +50,12 @@ impl PyPlan {
     #[getter]
     fn evaluations(&self) -> usize {
         self.outcome.evaluations
+    }
+
+    /// Re-solves that added rows where the plan broke a bound between its samples.
+    #[getter]
+    fn refinements(&self) -> usize {
+        self.outcome.refinements
     }
 
     /// Wall time of the solve, s.

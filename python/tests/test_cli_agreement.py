@@ -14,6 +14,7 @@ PLAN_KEYS = [
     "method",
     "status",
     "evaluations",
+    "refinements",
     "objective",
     "lambda_min",
     "lambda_min_as",
