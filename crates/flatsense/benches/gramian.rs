@@ -1,7 +1,7 @@
 //! One Gramian evaluation (`Problem::gramian` + `spectrum`) per method and case on a fixed seeded
 //! random feasible start, the `f64` sampling of the trajectory it runs on, and the check of its
-//! bounds between the samples (`Problem::locate_between_samples`: the grid ten times finer and the
-//! maxima located on it).
+//! bounds between the samples (`Problem::fine_grid`, its work memory, and
+//! `Problem::locate_between_samples`: the grid ten times finer and the maxima located on it).
 //!
 //! `cargo bench -p flatsense --bench gramian [-- FILTER]`
 
@@ -38,6 +38,7 @@ fn gramian(c: &mut Criterion) {
             group.bench_function("sample", |b| {
                 b.iter(|| sampler.sample(&p.model, black_box(&points), &mut traj).expect("sampling"))
             });
+            group.bench_function("fine_grid", |b| b.iter(|| p.fine_grid()));
             let mut grid = p.fine_grid();
             group.bench_function("locate_between_samples", |b| {
                 b.iter(|| p.locate_between_samples(&mut grid, black_box(&points)).expect("sampling"))
