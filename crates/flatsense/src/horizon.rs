@@ -1,4 +1,4 @@
-//! The planning horizon `[t0, t0 + T]`, `t0 = 0`, sampled every `dT` (DESIGN.md section 4).
+//! The planning horizon `[t0, t0 + T]`, `t0 = 0`, sampled every `dT` (docs/design.md section 4).
 //!
 //! Samples lie on the half-step grid `t = j dT / 2`, `j = 0..2N`: the even ones are the
 //! measurement times `t_i = i dT`, the odd ones the RK4 and Simpson midpoints, so that every

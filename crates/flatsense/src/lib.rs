@@ -38,7 +38,7 @@
 //! ```
 //!
 //! The crate root re-exports what that takes; the modules hold the pipeline's stages, each
-//! usable on its own (DESIGN.md section 2): [`scenario`] -> [`model`] and [`sensor`] ->
+//! usable on its own (docs/design.md section 2): [`scenario`] -> [`model`] and [`sensor`] ->
 //! [`spline`] -> [`timing`] -> [`trajectory`] -> [`gramian`] and [`objective`] -> [`problem`]
 //! -> [`plan`] -> [`estimate`] -> [`experiment`].
 #![warn(missing_docs)]

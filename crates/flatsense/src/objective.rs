@@ -1,5 +1,5 @@
 //! The information objective: the mu-norm `||G||_mu = (sum_i lambda_i^-mu)^(-1/mu)`, a smooth
-//! lower bound of `lambda_min(G)` that tends to it as `mu` grows (\[11\]; DESIGN.md section 5).
+//! lower bound of `lambda_min(G)` that tends to it as `mu` grows (\[11\]; docs/design.md section 5).
 
 use crate::real::{Grad, derivative_of};
 use nalgebra::{DMatrix, Dyn, SMatrix, SVector, SymmetricEigen};

@@ -1,4 +1,4 @@
-//! The `ekf` estimator (DESIGN.md section 7): a discrete-time extended Kalman filter on the
+//! The `ekf` estimator (docs/design.md section 7): a discrete-time extended Kalman filter on the
 //! nonlinear model `q' = f(q, u)`, with the RK4 step as prediction, the exact Jacobian of that
 //! step for the covariance, no process noise, and a Joseph-form range update.
 

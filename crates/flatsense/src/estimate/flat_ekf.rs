@@ -1,4 +1,4 @@
-//! The flat filters (DESIGN.md section 7; the letter's observer for AS-FL paths): EKFs on the
+//! The flat filters (docs/design.md section 7; the letter's observer for AS-FL paths): EKFs on the
 //! Brunovsky state `eta = F_eta(q_e)` of system (8), `eta' = A_b eta + B_b v`, measured through
 //! `z = h(F_eta^-1(eta))`, which differ in their prediction ([`FlatPropagation`]):
 //!

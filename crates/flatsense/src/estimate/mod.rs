@@ -1,4 +1,4 @@
-//! Execution of a plan on the true system and state estimation (DESIGN.md section 7, the
+//! Execution of a plan on the true system and state estimation (docs/design.md section 7, the
 //! letter's Sec. IV).
 //!
 //! - [`run`]: the open-loop truth, the noisy measurements, a filter run and its final metrics;

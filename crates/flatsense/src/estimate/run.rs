@@ -1,4 +1,4 @@
-//! Offline execution of a plan (DESIGN.md section 7, the letter's Sec. IV): the true robot starts
+//! Offline execution of a plan (docs/design.md section 7, the letter's Sec. IV): the true robot starts
 //! at `q0` and receives the planned physical inputs open-loop (no process noise), the sensor
 //! measures at `t_1 .. t_N` with noise `N(0, R)`, and an estimator runs over them from
 //! `q_hat0 ~ N(q0, P0)`; truth and predictions share one integrator ([`crate::model::rk4_step`]).
@@ -90,7 +90,7 @@ where
     sensor.measure(&model.pose_of_state(q)) + sensor.noise().correlate(&noise)
 }
 
-/// The outcome of one estimator run at `t_f` (DESIGN.md section 7 metrics).
+/// The outcome of one estimator run at `t_f` (docs/design.md section 7 metrics).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FilterRun<const N: usize> {
     /// `q(t_f) - q_hat(t_f)`, angles wrapped to `(-pi, pi]` (state units)

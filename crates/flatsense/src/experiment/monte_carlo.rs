@@ -1,4 +1,4 @@
-//! The letter's Monte-Carlo experiment (Sec. IV, Fig. 1; DESIGN.md sections 7 and 9).
+//! The letter's Monte-Carlo experiment (Sec. IV, Fig. 1; docs/design.md sections 7 and 9).
 //!
 //! For each path index `i`: a random feasible path (the `random` baseline and the initial guess),
 //! then one plan per requested method from that guess; every path is executed on the true system

@@ -1,4 +1,4 @@
-//! Summary statistics of the letter's Fig. 1 (Sec. IV; DESIGN.md section 9).
+//! Summary statistics of the letter's Fig. 1 (Sec. IV; docs/design.md section 9).
 //!
 //! For each method the experiment reports the mean and sample standard deviation of `RMS(e_f)`,
 //! `lambda_min(P^-1(t_f))` and the optimisation time, the percentage improvement over a baseline,

@@ -1,4 +1,4 @@
-//! Methods `as-fl`, `as-fl-brunovsky`, `as-fl-corrected` (letter Prop. 3, eq. 21, and DESIGN.md
+//! Methods `as-fl`, `as-fl-brunovsky`, `as-fl-corrected` (letter Prop. 3, eq. 21, and docs/design.md
 //! section 5).
 //!
 //! With `delta = t0 - t_f` and `s = tau - t_f`:

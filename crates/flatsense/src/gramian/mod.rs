@@ -3,7 +3,7 @@
 //! - [`sensitivity`]: method `as`, the information ODE of the original system integrated by RK4
 //!   (exact up to the integrator; \[11\]'s method);
 //! - [`brunovsky`]: methods `as-fl` (letter eq. 21 literally), `as-fl-brunovsky` and
-//!   `as-fl-corrected` (DESIGN.md section 5);
+//!   `as-fl-corrected` (docs/design.md section 5);
 //! - [`mod@reference`]: the exact Gramians of the extended state that validate the coordinate change.
 
 pub mod brunovsky;

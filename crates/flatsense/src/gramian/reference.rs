@@ -1,4 +1,4 @@
-//! Reference Gramians that validate the others (DESIGN.md section 8), public so that users can
+//! Reference Gramians that validate the others (docs/design.md section 8), public so that users can
 //! check a model of their own the same way: the exact Gramian of the extended state `q_e`,
 //! integrated in `q_e` coordinates ([`extended_gramian`]) and in Brunovsky coordinates
 //! ([`eta_exact_gramian`]), the closed-form quadrature of letter eq. (9)

@@ -8,7 +8,7 @@ use crate::tangent::Tangent;
 use nalgebra::{SMatrix, SVector};
 
 /// A differentially flat system `q' = f(q, u)` with `k` flat outputs of common relative degree
-/// `r` after dynamic extension (letter Sec. III-A, DESIGN.md section 3).
+/// `r` after dynamic extension (letter Sec. III-A, docs/design.md section 3).
 ///
 /// Dimensions are const parameters: `N` = state dimension `n`, `K` = number of flat outputs
 /// (= number of inputs), `NE = K r` = extended state dimension. Conventions:

@@ -1,4 +1,4 @@
-//! Differentially flat robot models (DESIGN.md section 3) and the trait a user implements to add
+//! Differentially flat robot models (docs/design.md section 3) and the trait a user implements to add
 //! one.
 
 mod car;

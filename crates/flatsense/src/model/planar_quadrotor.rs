@@ -18,7 +18,7 @@ pub struct PlanarQuadrotor {
 }
 
 impl Default for PlanarQuadrotor {
-    /// DESIGN.md section 3: `m = 0.5 kg`, `J = 0.01 kg m^2`, `g = 9.81 m/s^2`.
+    /// docs/design.md section 3: `m = 0.5 kg`, `J = 0.01 kg m^2`, `g = 9.81 m/s^2`.
     fn default() -> Self {
         Self { mass: 0.5, inertia: 0.01, gravity: 9.81 }
     }

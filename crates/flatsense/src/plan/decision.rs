@@ -1,5 +1,5 @@
 //! The decision vector of Problem 1: state coherency (constraint 1) is eliminated by pinning the
-//! first control points to the initial state (DESIGN.md section 4).
+//! first control points to the initial state (docs/design.md section 4).
 //!
 //! - `uniform` timing: the extended states absent from `q` at `t0` (unicycle `v`; quadrotor `f`,
 //!   `f'`) are free scalars; `eta(t0) = F_eta(q0, extras)` fixes `xi^(j)(t0)`, `j < r`, hence

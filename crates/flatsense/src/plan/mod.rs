@@ -1,4 +1,4 @@
-//! The planner: letter Problem 1 solved with exact gradients (DESIGN.md section 6).
+//! The planner: letter Problem 1 solved with exact gradients (docs/design.md section 6).
 
 pub mod blocks;
 mod budget;

@@ -1,6 +1,6 @@
 //! The solver interface: a smooth NLP ([`Nlp`]), a solver of it ([`NlpSolver`]) and what a solve
 //! returns ([`SolveOutcome`]): always a status and the best feasible point, never an error
-//! (DESIGN.md section 6). A thin interface, so that another backend (a pure-Rust one) can be added.
+//! (docs/design.md section 6). A thin interface, so that another backend (a pure-Rust one) can be added.
 
 use super::status::Status;
 

@@ -1,4 +1,4 @@
-//! The outcome of a solve: a status, never an error (DESIGN.md section 6).
+//! The outcome of a solve: a status, never an error (docs/design.md section 6).
 
 use std::fmt;
 

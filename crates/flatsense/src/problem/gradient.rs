@@ -1,5 +1,5 @@
 //! The objective's gradient along a trajectory sampled in dual numbers, and the partial passes
-//! (DESIGN.md section 6: exact gradients, never finite differences).
+//! (docs/design.md section 6: exact gradients, never finite differences).
 
 use super::Problem;
 use crate::error::Error;

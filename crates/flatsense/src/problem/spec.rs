@@ -40,7 +40,7 @@ pub struct ProblemSpec {
     pub random: RandomConfig,
 }
 
-/// Settings of the constrained NLP solver (DESIGN.md sec. 6 and 10).
+/// Settings of the constrained NLP solver (docs/design.md sec. 6 and 10).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverConfig {
@@ -129,7 +129,7 @@ pub enum ConstraintRows {
     Blocks,
 }
 
-/// NLopt's gradient-based constrained algorithms (DESIGN.md sec. 10).
+/// NLopt's gradient-based constrained algorithms (docs/design.md sec. 10).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Algorithm {
@@ -144,7 +144,7 @@ pub enum Algorithm {
     Auglag,
 }
 
-/// The random-path generator: the baseline and the initial guess (DESIGN.md sec. 6).
+/// The random-path generator: the baseline and the initial guess (docs/design.md sec. 6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RandomConfig {

@@ -13,14 +13,14 @@ use serde::{Deserialize, Serialize};
 
 /// Names of the methods an experiment may compare (`experiment.methods`): the random baseline,
 /// AS (the letter's reference \[11\]), AS-FL (letter eq. 21) and its two variants
-/// (DESIGN.md sec. 5).
+/// (docs/design.md sec. 5).
 pub const METHOD_NAMES: [&str; 5] = PathMethod::NAMES;
 
 /// The estimators `experiment.estimators` and `--estimators` take.
 pub const ESTIMATOR_NAMES: [&str; 5] = EstimatorKind::NAMES;
 
 /// Prior variance of each extended state absent from `q` when the scenario gives none
-/// (DESIGN.md sec. 5 decision).
+/// (docs/design.md sec. 5 decision).
 pub const DEFAULT_EXTENDED_PRIOR_VARIANCE: f64 = 0.01;
 
 /// A complete scenario: robot, sensor, prior, constraints, basis, timing, horizon, and the settings
@@ -159,7 +159,7 @@ impl SensorKind {
     }
 }
 
-/// The sensor (DESIGN.md sec. 3): ranges or bearings to markers, or the position.
+/// The sensor (docs/design.md sec. 3): ranges or bearings to markers, or the position.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
@@ -209,7 +209,7 @@ impl Covariance {
     }
 }
 
-/// The nominal initial state and the estimator's prior (letter Sec. IV, DESIGN.md sec. 7).
+/// The nominal initial state and the estimator's prior (letter Sec. IV, docs/design.md sec. 7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimationConfig {
@@ -237,7 +237,7 @@ pub struct BoundsConfig {
     pub singularity_margin: f64,
 }
 
-/// The clamped B-spline of the flat output (DESIGN.md sec. 4).
+/// The clamped B-spline of the flat output (docs/design.md sec. 4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SplineConfig {
@@ -257,7 +257,7 @@ pub struct HorizonConfig {
     pub step: f64,
 }
 
-/// The information objective (DESIGN.md sec. 5).
+/// The information objective (docs/design.md sec. 5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct InformationConfig {
@@ -271,7 +271,7 @@ impl Default for InformationConfig {
     }
 }
 
-/// The Monte-Carlo experiment (letter Fig. 1, DESIGN.md sec. 9).
+/// The Monte-Carlo experiment (letter Fig. 1, docs/design.md sec. 9).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExperimentConfig {

@@ -8,16 +8,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", try_from = "RawRobot")]
 pub enum RobotConfig {
-    /// The unicycle of letter Case A: `q = (x, y, theta)`, `u = (v, omega)` (DESIGN.md sec. 3).
+    /// The unicycle of letter Case A: `q = (x, y, theta)`, `u = (v, omega)` (docs/design.md sec. 3).
     Unicycle,
     /// The planar quadrotor of letter Case B: `q = (x, y, vx, vy, theta, omega)`,
-    /// `u = (thrust, torque)` (DESIGN.md sec. 3).
+    /// `u = (thrust, torque)` (docs/design.md sec. 3).
     PlanarQuadrotor {
-        /// Mass m (kg), default 0.5 (DESIGN.md sec. 3 decision).
+        /// Mass m (kg), default 0.5 (docs/design.md sec. 3 decision).
         mass: f64,
-        /// Moment of inertia J (kg m^2), default 0.01 (DESIGN.md sec. 3 decision).
+        /// Moment of inertia J (kg m^2), default 0.01 (docs/design.md sec. 3 decision).
         inertia: f64,
-        /// Gravitational acceleration g (m/s^2), default 9.81 (DESIGN.md sec. 3 decision).
+        /// Gravitational acceleration g (m/s^2), default 9.81 (docs/design.md sec. 3 decision).
         gravity: f64,
     },
     /// The kinematic car with steering: `q = (x, y, theta, phi)`, `u = (v, phi_dot)`
@@ -28,11 +28,11 @@ pub enum RobotConfig {
     },
 }
 
-/// Default quadrotor mass (kg), DESIGN.md sec. 3 decision.
+/// Default quadrotor mass (kg), docs/design.md sec. 3 decision.
 const DEFAULT_MASS: f64 = 0.5;
-/// Default quadrotor moment of inertia (kg m^2), DESIGN.md sec. 3 decision.
+/// Default quadrotor moment of inertia (kg m^2), docs/design.md sec. 3 decision.
 const DEFAULT_INERTIA: f64 = 0.01;
-/// Default gravitational acceleration (m/s^2), DESIGN.md sec. 3 decision.
+/// Default gravitational acceleration (m/s^2), docs/design.md sec. 3 decision.
 const DEFAULT_GRAVITY: f64 = 9.81;
 
 /// `[robot]` as written, before the parameters are checked against the kind.
@@ -118,7 +118,7 @@ impl RobotConfig {
         self.declaration().input_names
     }
 
-    /// Names of the extended states absent from `q`, which follow `q` in `q_e` (DESIGN.md sec. 3).
+    /// Names of the extended states absent from `q`, which follow `q` in `q_e` (docs/design.md sec. 3).
     pub fn extended_names(&self) -> &'static [&'static str] {
         self.declaration().extended_names
     }
@@ -138,7 +138,7 @@ impl RobotConfig {
         self.state_dim() + self.extended_names().len()
     }
 
-    /// Common relative degree r of the flat outputs after extension (DESIGN.md sec. 3).
+    /// Common relative degree r of the flat outputs after extension (docs/design.md sec. 3).
     pub fn relative_degree(&self) -> usize {
         self.declaration().relative_degree
     }

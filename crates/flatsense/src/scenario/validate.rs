@@ -10,7 +10,7 @@ use crate::timing::TimingLaw;
 use std::f64::consts::FRAC_PI_2;
 
 /// Distance (m) under which a point lies on a marker, where the range Jacobian is undefined
-/// (DESIGN.md sec. 3); two markers closer than this coincide.
+/// (docs/design.md sec. 3); two markers closer than this coincide.
 pub const MARKER_TOLERANCE: f64 = 1e-6;
 
 impl Scenario {

@@ -1,5 +1,5 @@
 //! Timing laws `s(t)` along the spline and the flat jets `xi^(j)(t)` they produce
-//! (DESIGN.md section 4), on the half-step grid of a [`Horizon`](crate::horizon::Horizon).
+//! (docs/design.md section 4), on the half-step grid of a [`Horizon`](crate::horizon::Horizon).
 //!
 //! - `jets`: the jets and the [`JetSampler`] that computes them;
 //! - `uniform`: `s = t / T`, the jets as fixed linear maps of the control points;

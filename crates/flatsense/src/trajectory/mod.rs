@@ -1,5 +1,5 @@
 //! The planned trajectory as a value object: control points in, states and inputs out
-//! (DESIGN.md section 2: spline -> timing law -> flat jets -> states and inputs).
+//! (docs/design.md section 2: spline -> timing law -> flat jets -> states and inputs).
 //!
 //! - [`Trajectory`]: the jets, states, inputs and margins at every half-step sample;
 //! - [`Sampler`]: builds them from control points (work memory allocated once);

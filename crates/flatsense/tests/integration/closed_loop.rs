@@ -1,4 +1,4 @@
-//! Closed-loop execution (DESIGN.md section 7): a truth that starts off the plan
+//! Closed-loop execution (docs/design.md section 7): a truth that starts off the plan
 //! (`q0 + N(0, P0)`, the estimate from `q0`) driven back to it by the flat tracking law on each
 //! filter's estimate. Over the seeded runs of `ekf_consistency.rs` (common random numbers), in
 //! the regime where the linearisations hold (`P0`, `R` x 0.01), the filters that predict with the

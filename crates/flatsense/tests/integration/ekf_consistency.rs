@@ -1,4 +1,4 @@
-//! Execution of plans on the true system and consistency of the estimators (DESIGN.md sections 7
+//! Execution of plans on the true system and consistency of the estimators (docs/design.md sections 7
 //! and 8).
 //!
 //! Consistency is measured by the average normalised estimation error squared at `t_f`,

@@ -1,4 +1,4 @@
-//! Flatness round trips (DESIGN.md section 8): the flatness maps are each other's inverse on
+//! Flatness round trips (docs/design.md section 8): the flatness maps are each other's inverse on
 //! random points, flat jets map back to the states and inputs they came from, and the planned
 //! inputs integrated through `q' = f(q, u)` reproduce the planned states as `dT -> 0`.
 

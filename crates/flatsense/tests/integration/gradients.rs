@@ -1,6 +1,6 @@
 //! Exact gradients against finite differences: the gradient of `||G||_mu` of every method, and of
 //! every constraint, through dual control points against Richardson-extrapolated central
-//! differences of the `f64` pipeline, for both robots (DESIGN.md section 8).
+//! differences of the `f64` pipeline, for both robots (docs/design.md section 8).
 
 use crate::common::{QUADROTOR_PATH, UNICYCLE_PATH, points, quadrotor_problem};
 use crate::common::{

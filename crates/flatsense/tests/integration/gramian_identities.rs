@@ -1,4 +1,4 @@
-//! The identities of DESIGN.md section 8 that the Constructibility Gramians must hold: the
+//! The identities of docs/design.md section 8 that the Constructibility Gramians must hold: the
 //! information ODE of the Brunovsky system against the closed-form quadrature (letter eq. 9), the
 //! AS Gramian against a discrete information filter (letter Remark 1), the exact Gramians of the
 //! extended state in `q_e` and `eta` coordinates, the mu-norm bound, how far the AS-FL variants

@@ -1,5 +1,5 @@
 //! Every Jacobian the models derive by automatic differentiation, against central finite
-//! differences at seeded random non-singular points (DESIGN.md section 3), and the extended
+//! differences at seeded random non-singular points (docs/design.md section 3), and the extended
 //! dynamics and decoupling `xi^(r) = Gamma + E u_e` against the physical dynamics.
 
 use crate::common::{
@@ -27,7 +27,7 @@ fn assert_matches<const R: usize, const C: usize>(ad: &SMatrix<f64, R, C>, fd: &
     assert!((ad - fd).amax() <= TOL * scale, "{what}: AD\n{ad}differs from central differences\n{fd}");
 }
 
-/// The physical extended dynamics of the shipped robots, written from DESIGN.md section 3 and
+/// The physical extended dynamics of the shipped robots, written from docs/design.md section 3 and
 /// independent of the flatness maps: `q' = f(q, u(q_e, u_e))`, then the integrator chain of the
 /// extension (unicycle `v' = a`; quadrotor `f' = f'`, `(f')' = f''`).
 fn unicycle_physical(qe: &SVector<f64, 4>, ue: &SVector<f64, 2>) -> SVector<f64, 4> {
@@ -132,7 +132,7 @@ fn quadrotor_jacobians_match_finite_differences() {
 
 #[test]
 fn unicycle_decoupling_is_the_derived_one() {
-    // DESIGN.md section 3: E = [[cos, -v sin], [sin, v cos]], Gamma = 0
+    // docs/design.md section 3: E = [[cos, -v sin], [sin, v cos]], Gamma = 0
     let qe = SVector::from([1.0, 2.0, 0.7, 1.3]);
     let (e, gamma) = Unicycle.decoupling(&qe);
     let (s, c) = 0.7f64.sin_cos();

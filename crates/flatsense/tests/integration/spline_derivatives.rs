@@ -1,4 +1,4 @@
-//! The clamped B-spline (DESIGN.md section 4 and 8): partition of unity, clamped end
+//! The clamped B-spline (docs/design.md section 4 and 8): partition of unity, clamped end
 //! interpolation, derivatives of every order against finite differences of the order below,
 //! vanishing derivatives above the degree, and polynomial continuation outside `[0, 1]`.
 
