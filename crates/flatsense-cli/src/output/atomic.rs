@@ -7,9 +7,10 @@
 //! existing name, a symbolic link included: a link planted at a temporary name is never followed.
 //! A target that exists and is not a regular file is refused (see the module docs of `output`).
 
-use std::ffi::OsString;
+use std::ffi::{OsStr, OsString};
 use std::fs::{self, OpenOptions};
 use std::io::{ErrorKind, Write};
+use std::os::unix::ffi::OsStrExt;
 use std::os::unix::fs::{FileTypeExt, MetadataExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,29 +25,39 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// planted file, so one retry is already rare).
 const NAME_ATTEMPTS: usize = 16;
 
-/// Bytes of the target's name kept in a temporary name, so that it stays under the 255-byte
-/// limit of a file name.
+/// Bytes of the target's name kept readable in a temporary name, so that it stays under the
+/// 255-byte limit of a file name (the hash of the whole name tells apart names cut alike).
 const NAME_KEPT: usize = 96;
 
-/// The marker in every temporary name: `.<name>.flatsense-<pid>-<counter>-<nanos>.<suffix>`.
+/// The marker in every temporary name:
+/// `.<name>.flatsense-<hash of the whole name>-<pid>-<counter>-<nanos>.<suffix>`.
 pub(crate) const TEMP_MARKER: &str = "flatsense-";
 
-/// The start of every temporary name this tool derives from the file name `name`.
-pub(crate) fn temp_prefix(name: &str) -> String {
-    let mut end = name.len().min(NAME_KEPT);
-    while !name.is_char_boundary(end) {
+/// The start of every temporary name this tool derives from the file name `name`: its first
+/// [`NAME_KEPT`] bytes (for the reader) and a hash of all of it, so that two names that share
+/// their first bytes never share a prefix.
+pub(crate) fn temp_prefix(name: &OsStr) -> String {
+    let readable = name.to_string_lossy();
+    let mut end = readable.len().min(NAME_KEPT);
+    while !readable.is_char_boundary(end) {
         end -= 1;
     }
-    format!(".{}.{TEMP_MARKER}", &name[..end])
+    format!(".{}.{TEMP_MARKER}{:016x}-", &readable[..end], name_hash(name.as_bytes()))
+}
+
+/// FNV-1a of `bytes`: stable across builds and platforms, so that a later run recognises the
+/// leftovers of an earlier one.
+fn name_hash(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// A fresh name beside `target`, dot-prefixed so that listings and globs skip it, unique to this
 /// process (pid), this call (counter) and this moment (nanoseconds).
 pub(crate) fn temp_sibling(target: &Path, suffix: &str) -> Result<PathBuf> {
-    let name = file_name(target)?.to_string_lossy().into_owned();
+    let name = file_name(target)?;
     let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
     let count = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let temp = format!("{}{}-{count}-{nanos:08x}.{suffix}", temp_prefix(&name), std::process::id());
+    let temp = format!("{}{}-{count}-{nanos:08x}.{suffix}", temp_prefix(name), std::process::id());
     Ok(target.with_file_name(temp))
 }
 
@@ -296,7 +307,16 @@ mod tests {
         let b = temp_sibling(Path::new(&long), "tmp").unwrap();
         assert_ne!(a, b);
         let name = a.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(name.starts_with(&temp_prefix(&long)) && name.starts_with('.') && name.len() < 200, "{name}");
-        assert_eq!(temp_prefix("é".repeat(60).as_str()).chars().filter(|&c| c == 'é').count(), 48);
+        assert!(name.starts_with(&temp_prefix(long.as_ref())) && name.starts_with('.') && name.len() < 200, "{name}");
+        assert_eq!(temp_prefix("é".repeat(60).as_ref()).chars().filter(|&c| c == 'é').count(), 48);
+    }
+
+    #[test]
+    fn names_cut_alike_get_different_prefixes() {
+        let shared = "shard-".repeat(20);
+        let (a, b) = (format!("{shared}a"), format!("{shared}b"));
+        assert_ne!(temp_prefix(a.as_ref()), temp_prefix(b.as_ref()));
+        assert!(!temp_prefix(a.as_ref()).starts_with(&temp_prefix(b.as_ref())));
+        assert_eq!(temp_prefix(a.as_ref()), temp_prefix(a.as_ref()));
     }
 }

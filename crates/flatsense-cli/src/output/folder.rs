@@ -15,9 +15,15 @@
 //!   `...old`, the new folder renamed in, then the old one deleted, so the target is always one
 //!   run's folder, never a mix of two; between the two renames it is briefly absent (std has no
 //!   atomic exchange of two folders).
-//! - Leftovers: a run killed while writing leaves its hidden `.tmp` or `.old` sibling; under the
-//!   lock nobody else can be writing one, so the next run on the folder removes them.
+//! - Leftovers: a run killed while writing leaves its hidden `.tmp` or `.old` sibling, named by a
+//!   hash of the folder's whole name, so that they are told apart from those of any other folder
+//!   however long the names it shares a start with. Under the lock nobody else can be writing one,
+//!   so the next run on the folder settles them before it looks at the folder: where the folder
+//!   is absent and a set-aside `.old` is there (a run killed between its two renames), the newest
+//!   `.old` is the previous run, complete, and is renamed back into place; every other leftover is
+//!   removed.
 
+use std::ffi::OsString;
 use std::fs::{self, OpenOptions, TryLockError};
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
@@ -31,7 +37,7 @@ use super::atomic::{TEMP_MARKER, kind_of, parent_of, sync_folder, temp_prefix, t
 pub struct OutputFolder {
     flag: String,
     path: PathBuf,
-    name: String,
+    name: OsString,
     _lock: fs::File,
 }
 
@@ -44,8 +50,7 @@ impl OutputFolder {
         let name = path
             .file_name()
             .with_context(|| format!("{flag} {shown} names no folder: give a path ending in the folder's name"))?
-            .to_string_lossy()
-            .into_owned();
+            .to_os_string();
         let parent = parent_of(path);
         if create_parent {
             fs::create_dir_all(parent)
@@ -56,21 +61,16 @@ impl OutputFolder {
             Ok(_) => bail!("{flag} {shown}: its parent {} is not a folder", parent.display()),
             Err(e) => bail!("{flag} {shown}: its parent folder {} cannot be used: {e}", parent.display()),
         }
-        let exists = match fs::symlink_metadata(path) {
-            Ok(m) if m.is_dir() => true,
-            Ok(m) => bail!(
-                "{flag} {shown} exists and is {}, not a folder: remove it or choose another path",
-                if m.is_file() { "a file" } else { kind_of(m.file_type()) }
-            ),
-            Err(e) if e.kind() == ErrorKind::NotFound => false,
-            Err(e) => bail!("{flag} {shown}: {e}"),
-        };
-        let lock = lock(flag, path, &parent.join(format!(".{name}.lock")))?;
-        if exists {
+        target_kind(flag, path)?;
+        let mut lock_name = OsString::from(".");
+        lock_name.push(&name);
+        lock_name.push(".lock");
+        let lock = lock(flag, path, &parent.join(lock_name))?;
+        let folder = OutputFolder { flag: flag.to_owned(), path: path.to_path_buf(), name, _lock: lock };
+        folder.settle_leftovers();
+        if target_kind(flag, path)? {
             check_writable(flag, path)?;
         }
-        let folder = OutputFolder { flag: flag.to_owned(), path: path.to_path_buf(), name, _lock: lock };
-        folder.remove_leftovers();
         Ok(folder)
     }
 
@@ -143,20 +143,72 @@ impl OutputFolder {
         Ok(())
     }
 
-    /// Removes the temporary and set-aside folders of runs that were killed before they ended.
-    fn remove_leftovers(&self) {
+    /// Settles the temporary and set-aside folders of runs on this folder that were killed before
+    /// they ended (see the module docs): restores the newest set-aside run where the folder is
+    /// absent, removes the others.
+    fn settle_leftovers(&self) {
         let prefix = temp_prefix(&self.name);
         let Ok(entries) = fs::read_dir(parent_of(&self.path)) else {
             return;
         };
+        let (mut temporary, mut set_aside) = (Vec::new(), Vec::new());
         for entry in entries.flatten() {
-            let name = entry.file_name().to_string_lossy().into_owned();
-            let ours = name.starts_with(&prefix) && (name.ends_with(".tmp") || name.ends_with(".old"));
-            if ours && entry.file_type().is_ok_and(|t| t.is_dir()) {
-                // Best effort: a leftover that cannot be removed does no harm.
-                let _ = fs::remove_dir_all(entry.path());
+            let name = entry.file_name();
+            let Some(name) = name.to_str().filter(|n| n.starts_with(&prefix)) else {
+                continue;
+            };
+            if !entry.file_type().is_ok_and(|t| t.is_dir()) {
+                continue;
+            }
+            if name.ends_with(".tmp") {
+                temporary.push(entry.path());
+            } else if name.ends_with(".old") {
+                let modified = entry.metadata().and_then(|m| m.modified()).ok();
+                set_aside.push((modified, entry.path()));
             }
         }
+        // newest last; a name breaks a tie so that the order does not depend on the listing
+        set_aside.sort();
+        if fs::symlink_metadata(&self.path).is_err_and(|e| e.kind() == ErrorKind::NotFound)
+            && let Some((_, newest)) = set_aside.pop()
+        {
+            match fs::rename(&newest, &self.path) {
+                Ok(()) => eprintln!(
+                    "note: {} {} was restored from {}, where a run stopped between its renames had set it aside",
+                    self.flag,
+                    self.path.display(),
+                    newest.display()
+                ),
+                Err(e) => {
+                    // Keep every set-aside run: one of them is the previous run.
+                    eprintln!(
+                        "warning: {} {} is absent and its previous run, set aside in {}, could not be restored: {e}",
+                        self.flag,
+                        self.path.display(),
+                        newest.display()
+                    );
+                    set_aside.clear();
+                }
+            }
+        }
+        for path in temporary.into_iter().chain(set_aside.into_iter().map(|(_, p)| p)) {
+            // Best effort: a leftover that cannot be removed does no harm.
+            let _ = fs::remove_dir_all(path);
+        }
+    }
+}
+
+/// Whether the folder `path` given by `flag` exists; an error if something else is there.
+fn target_kind(flag: &str, path: &Path) -> Result<bool> {
+    let shown = path.display();
+    match fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => Ok(true),
+        Ok(m) => bail!(
+            "{flag} {shown} exists and is {}, not a folder: remove it or choose another path",
+            if m.is_file() { "a file" } else { kind_of(m.file_type()) }
+        ),
+        Err(e) if e.kind() == ErrorKind::NotFound => Ok(false),
+        Err(e) => bail!("{flag} {shown}: {e}"),
     }
 }
 
@@ -263,11 +315,41 @@ mod tests {
         let error = OutputFolder::claim("--out", &dir.join("missing").join("run"), false).unwrap_err().to_string();
         assert!(error.contains("missing") && error.contains("parent"), "{error}");
         assert!(OutputFolder::claim("--out", &dir.join("made").join("run"), true).is_ok());
-        fs::create_dir(dir.join(".run.flatsense-1-2-3.tmp")).unwrap();
-        fs::create_dir(dir.join(".run.flatsense-1-2-3.old")).unwrap();
+        fs::create_dir(dir.join("run")).unwrap();
+        fs::create_dir(temp_sibling(&dir.join("run"), "tmp").unwrap()).unwrap();
+        fs::create_dir(temp_sibling(&dir.join("run"), "old").unwrap()).unwrap();
         fs::create_dir(dir.join(".run.other.tmp")).unwrap();
         let _folder = OutputFolder::claim("--out", &dir.join("run"), false).unwrap();
-        assert_eq!(names(&dir), [".run.lock", ".run.other.tmp", "file", "link", "made"]);
+        assert_eq!(names(&dir), [".run.lock", ".run.other.tmp", "file", "link", "made", "run"]);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_leftovers_of_a_folder_whose_name_starts_alike_are_kept() {
+        let dir = unique_dir("folder-prefix");
+        let shared = "shard-of-a-long-study-".repeat(6);
+        let (a, b) = (dir.join(format!("{shared}0")), dir.join(format!("{shared}1")));
+        let running = temp_sibling(&b, "tmp").unwrap();
+        fs::create_dir(&running).unwrap();
+        let _a = OutputFolder::claim("--out", &a, false).unwrap();
+        assert!(running.is_dir(), "claiming {} removed {}", a.display(), running.display());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_run_set_aside_by_a_run_killed_between_its_renames_is_restored() {
+        let dir = unique_dir("folder-restore");
+        let out = dir.join("run");
+        let (older, newer) = (temp_sibling(&out, "old").unwrap(), temp_sibling(&out, "old").unwrap());
+        fs::create_dir(&older).unwrap();
+        fs::write(older.join("results.json"), b"older").unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        fs::create_dir(&newer).unwrap();
+        fs::write(newer.join("results.json"), b"previous").unwrap();
+        fs::create_dir(temp_sibling(&out, "tmp").unwrap()).unwrap();
+        let _folder = OutputFolder::claim("--out", &out, false).unwrap();
+        assert_eq!(fs::read(out.join("results.json")).unwrap(), b"previous");
+        assert_eq!(names(&dir), [".run.lock", "run"]);
         fs::remove_dir_all(&dir).unwrap();
     }
 }

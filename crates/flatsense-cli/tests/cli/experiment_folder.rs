@@ -208,3 +208,64 @@ fn a_binding_time_limit_is_reported() {
     assert!(stderr(&plan).contains("warning: the solve stopped at solver.max_seconds"), "{}", stderr(&plan));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The hidden name under which a run sets aside the folder `name` it replaces (the tool's scheme:
+/// the first bytes of the name and an FNV-1a hash of all of it).
+fn set_aside_name(name: &str) -> String {
+    let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    format!(".{name}.flatsense-{hash:016x}-999-0-00000000.old")
+}
+
+#[test]
+fn a_run_killed_between_its_renames_is_restored_before_the_next_run_looks() {
+    let dir = temp_dir("crash-window");
+    let out = dir.join("out");
+    let args = |seed: &'static str| {
+        ["experiment", "quadrotor", "--paths", "1", "--runs", "1", "--seed", seed, "--out", path_str(&out)]
+    };
+    success(&args("4"));
+    let previous = std::fs::read(out.join("results.json")).expect("results.json");
+    // the window between the two renames: the previous run aside, the target absent
+    std::fs::rename(&out, dir.join(set_aside_name("out"))).expect("rename");
+    let o = flatsense(&args("5"));
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("note: ") && err.contains("was restored from"), "{err}");
+    assert!(err.contains("error: ") && err.contains("different run") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(out.join("results.json")).expect("restored"), previous);
+    assert_eq!(names(&dir), [".out.lock", "out"]);
+    success(&args("4"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn runs_on_folders_whose_names_start_alike_do_not_touch_each_other() {
+    let dir = temp_dir("shared-prefix");
+    let shared = "a-study-sharded-over-many-folders-".repeat(4);
+    let (a, b) = (dir.join(format!("{shared}0")), dir.join(format!("{shared}1")));
+    let run = |out: &Path| {
+        let out = path_str(out).to_owned();
+        move || flatsense(&["experiment", "quadrotor", "--paths", "2", "--runs", "1", "--force", "--out", &out])
+    };
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let looping = {
+        let (done, run_a) = (done.clone(), run(&a));
+        std::thread::spawn(move || {
+            let mut outputs = Vec::new();
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                outputs.push(run_a());
+            }
+            outputs
+        })
+    };
+    let run_b = run(&b);
+    let b_outputs: Vec<_> = (0..4).map(|_| run_b()).collect();
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    let a_outputs = looping.join().expect("the loop ends");
+    for o in b_outputs.iter().chain(&a_outputs) {
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(o));
+    }
+    assert_eq!(names(&a), EXPERIMENT_FILES);
+    assert_eq!(names(&b), EXPERIMENT_FILES);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -7,6 +7,7 @@ mod bounded_inputs;
 mod check_grid;
 mod commands;
 mod experiment_folder;
+mod merge_checks;
 mod online;
 mod outputs;
 mod shards;

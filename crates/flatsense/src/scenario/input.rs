@@ -31,51 +31,60 @@ pub const NON_REGULAR_TIMEOUT: Duration = Duration::from_secs(5);
 ///
 /// Every error is a [`ScenarioError::Io`] that names the path, and the limit where one applies.
 pub fn read_input_file(path: &Path, what: &str) -> Result<String, ScenarioError> {
+    read_input_file_within(path, what, MAX_INPUT_BYTES)
+}
+
+/// [`read_input_file`] with `limit` bytes for a regular file instead of [`MAX_INPUT_BYTES`]
+/// (a shard's results grow with its paths); a non-regular file is still read up to
+/// [`MAX_INPUT_BYTES`], since no file that large arrives through a FIFO or a device.
+pub fn read_input_file_within(path: &Path, what: &str, limit: u64) -> Result<String, ScenarioError> {
     let io = |message: String| ScenarioError::Io { path: path.display().to_string(), message };
     let metadata = std::fs::metadata(path).map_err(|error| io(error.to_string()))?;
     if metadata.is_dir() {
         return Err(io(format!("is a folder, not a {what}")));
     }
+    let limit = if metadata.is_file() { limit } else { limit.min(MAX_INPUT_BYTES) };
     let bytes = if metadata.is_file() {
-        if metadata.len() > MAX_INPUT_BYTES {
-            return Err(io(too_large(what, Some(metadata.len()))));
+        if metadata.len() > limit {
+            return Err(io(too_large(what, Some(metadata.len()), limit)));
         }
         let file = File::open(path).map_err(|error| io(error.to_string()))?;
-        read_bounded(file).map_err(io)?
+        read_bounded(file, limit).map_err(io)?
     } else {
-        read_non_regular(path, what).map_err(io)?
+        read_non_regular(path, what, limit).map_err(io)?
     };
-    let bytes = bytes.ok_or_else(|| io(too_large(what, None)))?;
+    let bytes = bytes.ok_or_else(|| io(too_large(what, None, limit)))?;
     String::from_utf8(bytes).map_err(|error| {
         io(format!("is not UTF-8 text (invalid byte at offset {}): a {what} is text", error.utf8_error().valid_up_to()))
     })
 }
 
-/// The message of a file over the limit; `size` in bytes when known (a regular file).
-fn too_large(what: &str, size: Option<u64>) -> String {
-    let limit = format!("the {MAX_INPUT_BYTES}-byte (64 MiB) limit of a {what}");
+/// The message of a file over `limit`; `size` in bytes when known (a regular file).
+fn too_large(what: &str, size: Option<u64>, limit: u64) -> String {
+    let mib = limit as f64 / (1024.0 * 1024.0);
+    let limit = format!("the {limit}-byte ({mib:.0} MiB) limit of a {what}");
     match size {
         Some(size) => format!("is {size} bytes, more than {limit}"),
         None => format!("holds more than {limit}"),
     }
 }
 
-/// Up to [`MAX_INPUT_BYTES`] bytes of `file`; `None` when it has more.
-fn read_bounded(file: File) -> Result<Option<Vec<u8>>, String> {
+/// Up to `limit` bytes of `file`; `None` when it has more.
+fn read_bounded(file: File, limit: u64) -> Result<Option<Vec<u8>>, String> {
     let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes).map_err(|error| error.to_string())?;
-    Ok((bytes.len() as u64 <= MAX_INPUT_BYTES).then_some(bytes))
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(|error| error.to_string())?;
+    Ok((bytes.len() as u64 <= limit).then_some(bytes))
 }
 
 /// [`read_bounded`] of the file at `path`, opened and read on a helper thread that is given
 /// [`NON_REGULAR_TIMEOUT`]; `what` names the file in the timeout message.
-fn read_non_regular(path: &Path, what: &str) -> Result<Option<Vec<u8>>, String> {
+fn read_non_regular(path: &Path, what: &str, limit: u64) -> Result<Option<Vec<u8>>, String> {
     let (sender, receiver) = mpsc::channel();
     let owned = path.to_path_buf();
     std::thread::Builder::new()
         .name("flatsense-input".into())
         .spawn(move || {
-            let read = File::open(&owned).map_err(|error| error.to_string()).and_then(read_bounded);
+            let read = File::open(&owned).map_err(|error| error.to_string()).and_then(|file| read_bounded(file, limit));
             // The receiver is gone after a timeout: nobody waits for this result any more.
             let _ = sender.send(read);
         })

@@ -34,7 +34,7 @@ pub use config::{
     ExperimentConfig, HorizonConfig, InformationConfig, METHOD_NAMES, OnlineConfig, Scenario, SensorConfig, SensorKind,
     SplineConfig,
 };
-pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file};
+pub use input::{MAX_INPUT_BYTES, NON_REGULAR_TIMEOUT, read_input_file, read_input_file_within};
 pub use limits::{
     BYTES_PER_PATH, BYTES_PER_STEP, FALLBACK_MEMORY_BUDGET, MAX_MARKERS, MAX_PATHS, MAX_RUNS, check_experiment_size,
     check_plan_memory, experiment_memory_estimate, memory_budget,

@@ -9,6 +9,7 @@ mod record;
 pub mod results_csv;
 mod run;
 pub mod shard;
+mod shard_check;
 mod study;
 mod tables;
 

@@ -6,6 +6,7 @@
 
 use anyhow::{Context, Result, bail};
 use flatsense::experiment::{ExperimentSettings, PathResult};
+use flatsense::scenario::{memory_budget, read_input_file_within};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::ops::Range;
@@ -71,11 +72,18 @@ pub struct ShardFile {
 }
 
 impl ShardFile {
-    /// Reads `dir/shard.json`.
+    /// Reads `dir/shard.json` through the bounded reader of every input file: a regular file of
+    /// at most a quarter of the memory available (its parsed paths take about as much again), a
+    /// FIFO or a device up to 64 MiB and 5 s.
     pub fn read(dir: &Path) -> Result<Self> {
         let path = dir.join(SHARD_FILE);
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{}: not a shard folder (no readable {SHARD_FILE})", dir.display()))?;
+        if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
+            bail!("{}: not a shard folder (not a folder)", dir.display());
+        }
+        if std::fs::symlink_metadata(&path).is_err() {
+            bail!("{}: not a shard folder (no {SHARD_FILE})", dir.display());
+        }
+        let text = read_input_file_within(&path, "shard file", memory_budget() / 4)?;
         serde_json::from_str(&text).with_context(|| format!("{}: not a flatsense shard file", path.display()))
     }
 }

@@ -7,6 +7,7 @@ use super::record::{Run, results_json};
 use super::results_csv::{Cell, rows};
 use super::run::write_files;
 use super::shard::{Shard, ShardFile};
+use super::shard_check::checked_shards;
 use crate::output::OutputFolder;
 use anyhow::{Context, Result, bail};
 use flatsense::AnyProblem;
@@ -114,30 +115,8 @@ impl Study {
             bail!("DIR: no shard folder given");
         }
         let shards: Vec<ShardFile> = dirs.iter().map(|d| ShardFile::read(d)).collect::<Result<_>>()?;
+        let shards: Vec<ShardFile> = checked_shards(dirs, shards)?.into_iter().map(|(_, s)| s).collect();
         let first = &shards[0];
-        let mut seen: Vec<Option<&Path>> = vec![None; first.shard.count];
-        for (dir, s) in dirs.iter().zip(&shards) {
-            if s.run != first.run || s.scenario_toml != first.scenario_toml || s.settings != first.settings {
-                bail!(
-                    "{}: a shard of a different run than {} ({})",
-                    dir.display(),
-                    dirs[0].display(),
-                    super::identity::differences(&first.run, &s.run)
-                );
-            }
-            let Shard { index, count } = s.shard;
-            if count != first.shard.count || index == 0 || index > count {
-                let expected = first.shard.count;
-                bail!("{}: shard {index}/{count}, but {} is one of {expected}", dir.display(), dirs[0].display());
-            }
-            if let Some(other) = seen[index - 1] {
-                bail!("shard {index}/{count} is given twice: {} and {}", other.display(), dir.display());
-            }
-            seen[index - 1] = Some(dir);
-        }
-        if let Some(missing) = seen.iter().position(Option::is_none) {
-            bail!("shard {}/{} is missing", missing + 1, first.shard.count);
-        }
         let scenario_hash = sha256_hex(&first.scenario_toml);
         if first.run.get("scenario_hash").and_then(|h| h.as_str()) != Some(scenario_hash.as_str()) {
             bail!("{}: its scenario does not match its run's scenario_hash", dirs[0].display());
