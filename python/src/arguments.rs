@@ -3,10 +3,11 @@
 
 use crate::errors::argument_error;
 use flatsense::Method;
+use flatsense::scenario::MAX_CONTROL_POINTS;
 use numpy::{PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyBool;
+use pyo3::types::{PyBool, PyString};
 use std::path::PathBuf;
 
 /// The name of `value`'s type, for messages.
@@ -16,9 +17,33 @@ fn type_name(value: &Bound<'_, PyAny>) -> String {
 
 /// A `str` argument.
 pub fn string(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<String> {
-    value
-        .extract::<String>()
-        .map_err(|_| PyValueError::new_err(format!("{argument}: expected a str, got {}", type_name(value))))
+    value.extract::<String>().map_err(|_| {
+        PyValueError::new_err(match value.is_instance_of::<PyString>() {
+            // a str that has no UTF-8 form: a lone surrogate
+            true => format!("{argument}: the str is not valid Unicode text (it holds a lone surrogate)"),
+            false => format!("{argument}: expected a str, got {}", type_name(value)),
+        })
+    })
+}
+
+/// A folder (`str` or `os.PathLike`).
+pub fn folder(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<PathBuf> {
+    value.extract::<PathBuf>().map_err(|_| {
+        PyValueError::new_err(format!("{argument}: expected a folder (str or os.PathLike), got {}", type_name(value)))
+    })
+}
+
+/// A list of folders: any iterable of `str` or `os.PathLike` but a single one.
+pub fn folders(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Vec<PathBuf>> {
+    let expected = || format!("{argument}: expected a list of folders (str or os.PathLike), got {}", type_name(value));
+    if value.is_instance_of::<PyString>() || value.extract::<PathBuf>().is_ok() {
+        return Err(PyValueError::new_err(format!("{}: one folder, not a list", expected())));
+    }
+    let items = value.try_iter().map_err(|_| PyValueError::new_err(expected()))?;
+    items
+        .enumerate()
+        .map(|(i, item)| folder(&item.map_err(|_| PyValueError::new_err(expected()))?, &format!("{argument}[{i}]")))
+        .collect()
 }
 
 /// A built-in scenario name or a path (`str` or `os.PathLike`), as UTF-8 text.
@@ -90,7 +115,8 @@ pub fn names(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Vec<String>> 
 }
 
 /// All `L` control points, from an array-like of shape `(L, k)` of real numbers (`float64`, or
-/// another float or integer dtype, converted). The count, the width and the values are the
+/// another float or integer dtype, converted; a shape beyond [`MAX_CONTROL_POINTS`] is refused
+/// before anything is copied). The count, the width and the values are the
 /// library's to check (`Problem::control_points`), with the messages `flatsense` prints.
 pub fn control_points(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Vec<Vec<f64>>> {
     let py = value.py();
@@ -110,6 +136,13 @@ pub fn control_points(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Vec<
     }
     if array.ndim() != 2 {
         return Err(PyValueError::new_err(format!("{expected}, got shape {}", shape(array.shape()))));
+    }
+    // before any copy: a broadcast view of a few bytes may claim gigabytes
+    if array.shape().iter().any(|&n| n > MAX_CONTROL_POINTS) {
+        return Err(PyValueError::new_err(format!(
+            "{expected}, got shape {}: no spline has more than {MAX_CONTROL_POINTS} control points",
+            shape(array.shape())
+        )));
     }
     let dtype = array.dtype();
     // numpy's kinds: f float, i signed, u unsigned integer; b bool, c complex, U/S text, O object

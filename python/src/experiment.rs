@@ -142,7 +142,8 @@ pub fn run_experiment(
 /// `out`, as `flatsense merge OUT DIR...` does; returns the merged results.
 #[pyfunction]
 #[pyo3(signature = (out, dirs, force = false))]
-pub fn merge(py: Python<'_>, out: PathBuf, dirs: Vec<PathBuf>, force: bool) -> PyResult<PyResults> {
+pub fn merge(py: Python<'_>, out: &Bound<'_, PyAny>, dirs: &Bound<'_, PyAny>, force: bool) -> PyResult<PyResults> {
+    let (out, dirs) = (arguments::folder(out, "out")?, arguments::folders(dirs, "dirs")?);
     let study = detached(py, move || -> anyhow::Result<Study> {
         let study = Study::merge(&dirs)?;
         study.write_folder("out", &out, false, force)?;

@@ -107,6 +107,11 @@ SHAPE = r"expected an array of shape \(L, 2\) of real numbers"
         (7.0, SHAPE + r", got float$"),
         (np.array(7.0), SHAPE + r", got shape \(\)$"),
         ({"x": 1}, SHAPE + r", got dict$"),
+        # a broadcast view of 16 bytes claiming 1.6 GB: refused before any copy
+        (
+            np.lib.stride_tricks.as_strided(np.zeros(2), shape=(10**8, 2), strides=(0, 8)),
+            SHAPE + r", got shape \(100000000, 2\): no spline has more than 1000 control points$",
+        ),
     ],
 )
 def test_control_points_of_the_wrong_shape_or_type_are_refused(unicycle, points, message):
@@ -215,3 +220,8 @@ def test_a_random_start_that_cannot_be_drawn_raises_the_commands_message(cli, tm
             assert str(error).startswith("random.max_attempts: = 1: no feasible random path was found")
             return
     raise AssertionError("every seed drew a feasible path at the first attempt")
+
+
+def test_a_lone_surrogate_is_named_for_what_it_is():
+    with pytest.raises(ValueError, match="^text: the str is not valid Unicode text"):
+        flatsense.Scenario.from_toml('name = "\ud800"')

@@ -92,6 +92,7 @@ def test_online_variants_come_with_their_latency(unicycle):
         ({"paths": -1}, "paths: expected a non-negative integer"),
         ({"paths": 0}, "--paths = 0"),
         ({"methods": ["as", "bogus"]}, "--methods: unknown method `bogus`"),
+        ({"methods": ["as", "as-online"]}, "`as-online` is an online variant"),
         ({"estimators": ["kalman"]}, "--estimators: unknown estimator `kalman`"),
         ({"truth": "sideways"}, "--truth"),
         ({"online": True}, "--online"),
@@ -112,3 +113,9 @@ def test_bad_arguments_raise_value_errors_naming_them(unicycle, options, needle)
 def test_merge_refuses_what_is_not_a_shard(tmp_path):
     with pytest.raises(ValueError, match="not a shard folder"):
         flatsense.merge(tmp_path / "out", [tmp_path])
+    with pytest.raises(ValueError, match="^dirs: expected a list of folders .*one folder, not a list"):
+        flatsense.merge(tmp_path / "out", str(tmp_path))
+    with pytest.raises(ValueError, match=r"^dirs\[1\]: expected a folder"):
+        flatsense.merge(tmp_path / "out", [tmp_path, 3])
+    with pytest.raises(ValueError, match="^out: expected a folder"):
+        flatsense.merge(None, [tmp_path])

@@ -92,6 +92,8 @@ fn shards_the_command_would_refuse_are_refused() {
         methods.insert("as-fl-corrected".into(), plan);
     });
     refused(&out, &[&a1, &unknown], &["path 3 has method as-fl-corrected"]);
+    let wall = edit("wall", &|v| v["wall_seconds"] = 1e308.into());
+    refused(&out, &[&a1, &wall], &["wall_seconds = 1e308", "not the wall time"]);
     let settings = edit("settings", &|v| v["settings"]["online"]["replan_every"] = 7.into());
     refused(&out, &[&a1, &settings], &["different run", "settings: online"]);
     assert!(!out.exists());

@@ -113,6 +113,13 @@ fn bad_online_inputs_exit_2_without_output() {
     failure(&args, &["--replan-every", "needs --online"]);
     let args = ["experiment", "unicycle", "--methods", "random", "--online", "--control", "tracking", "--out", &out_s];
     failure(&args, &["--online", "no plan"]);
+    // an online variant is added by --online, never named in --methods (as in experiment.methods)
+    for extra in [&[][..], &["--online", "--control", "tracking"][..]] {
+        let args =
+            [&["experiment", "unicycle", "--paths", "1", "--methods", "as,as-online", "--out", &out_s][..], extra]
+                .concat();
+        failure(&args, &["--methods", "`as-online` is an online variant", "--online"]);
+    }
     assert!(!out.exists(), "a refused online experiment wrote its folder");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -29,6 +29,8 @@ fn three_shards_merged_are_one_run() {
     }
     let counts: Vec<usize> = shards.iter().map(|s| results(s)["paths"].as_array().expect("paths").len()).collect();
     assert_eq!(counts, [1, 2, 2], "contiguous near-equal shares of 5 paths");
+    let summary = std::fs::read_to_string(shards[1].join("summary.md")).expect("summary.md");
+    assert!(summary.contains("2 paths (shard 2/3 of the run's 5) x 2 estimator runs"), "{summary}");
     let merged = dir.join("merged");
     // any order of the shard folders
     success(&["merge", path_str(&merged), path_str(&shards[2]), path_str(&shards[0]), path_str(&shards[1])]);

@@ -40,6 +40,7 @@ pub use limits::{
     check_plan_memory, experiment_memory_estimate, memory_budget,
 };
 pub use robot::RobotConfig;
+pub use spec_checks::MAX_CONTROL_POINTS;
 pub use validate::MARKER_TOLERANCE;
 
 /// Names accepted by [`Scenario::builtin`] and [`Scenario::load`].

@@ -17,7 +17,7 @@ const DIVISION_TOLERANCE: f64 = 1e-9;
 const MAX_STEPS: f64 = 1e6;
 
 /// Most control points accepted (a spline of millions would only exhaust memory).
-const MAX_CONTROL_POINTS: usize = 1000;
+pub const MAX_CONTROL_POINTS: usize = 1000;
 
 /// Highest spline degree accepted (jets are computed up to order 7).
 const MAX_DEGREE: usize = 12;

@@ -22,6 +22,7 @@ impl Scenario {
     ///
     /// [`ProblemSpec::check`]: crate::problem::ProblemSpec
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.check_name()?;
         self.check_finite()?;
         self.check_robot()?;
         self.check_sensor()?;
@@ -34,6 +35,18 @@ impl Scenario {
         self.check_experiment()?;
         self.check_execution()?;
         self.check_online()
+    }
+
+    /// The name holds no control character: it is printed on the terminal and written into
+    /// `summary.md` and folder names, where an escape sequence would act instead of reading.
+    fn check_name(&self) -> Check {
+        match self.name.chars().find(|c| c.is_control()) {
+            Some(c) => Err(invalid(
+                "name",
+                format!("= {:?} holds the control character U+{:04X}: a name is printable text", self.name, c as u32),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// No NaN or infinity in the robot, the sensor or the covariance tables.

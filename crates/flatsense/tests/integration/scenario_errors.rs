@@ -521,3 +521,11 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_name_with_a_control_character_is_rejected() {
+    let text = with(unicycle(), "name", "red\u{1b}[31m");
+    assert_rejected(&text, &["name", "U+001B", "printable"]);
+    let text = with(unicycle(), "name", "two\nlines");
+    assert_rejected(&text, &["name", "U+000A"]);
+}

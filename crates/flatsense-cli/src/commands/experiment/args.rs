@@ -67,7 +67,14 @@ pub struct Args {
 /// The experiment's settings: the scenario's, overridden by the flags given.
 pub fn settings(s: &Scenario, args: &Args) -> Result<ExperimentSettings> {
     let names = args.methods.clone().unwrap_or_else(|| s.experiment.methods.clone());
-    let methods = parsed("--methods", "method", &names, &PathMethod::NAMES, PathMethod::parse)?;
+    let offline = |name: &str| PathMethod::parse(name).filter(|m| !matches!(m, PathMethod::Online(_)));
+    if let Some(online) = names.iter().find(|n| PathMethod::parse(n.trim()).is_some() && offline(n.trim()).is_none()) {
+        bail!(
+            "--methods: `{online}` is an online variant, which --methods does not take (as experiment.methods \
+             does not): pass --online (with --control tracking) to add the online variant of every plan"
+        );
+    }
+    let methods = parsed("--methods", "method", &names, &PathMethod::NAMES, offline)?;
     let default = || EstimatorKind::DEFAULT.map(|k| k.name().to_string()).to_vec();
     let names = args.estimators.clone().or_else(|| s.experiment.estimators.clone()).unwrap_or_else(default);
     let parse = |name: &str| name.parse::<EstimatorKind>().ok();

@@ -119,7 +119,7 @@ pub fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
             .join(", ")
     );
     let md = format!(
-        "# {} experiment (letter Fig. 1)\n\n`{}` — {} paths x {} estimator runs, seed {}, truth {}, control {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
+        "# {} experiment (letter Fig. 1)\n\n`{}` — {} x {} estimator runs, seed {}, truth {}, control {}, {} threads on {} cores, wall time {:.2} s.\n\n{}\n\n\
          ## Fig. 1 table, the letter's pairing (random and AS with `ekf`, AS-FL with `flat_ekf`)\n\n{}\n\
          {}\
          ## Consistency: NEES at t_f (n = {n} for a consistent filter), and tracking\n\n{}\n\
@@ -128,7 +128,7 @@ pub fn write_files(dir: &Path, run: &Run<'_>) -> Result<()> {
          ## Pairwise comparisons (letter pairing; p < 1e-4 shown as 0)\n\n{}\n",
         s.name,
         command_line(),
-        settings.paths,
+        paths_label(run),
         settings.runs,
         settings.seed,
         settings.truth,
@@ -198,14 +198,24 @@ fn positions(run: &Run<'_>, r: &flatsense::experiment::MethodResult) -> Vec<[f64
     run.problem.evaluate(&r.control_points).map(|e| e.positions).unwrap_or_default()
 }
 
+/// `8 paths`, or for a shard `4 paths (shard 2/2 of the run's 8)`.
+fn paths_label(run: &Run<'_>) -> String {
+    match run.shard {
+        Some((shard, _)) => {
+            format!("{} paths (shard {} of the run's {})", run.results.len(), shard.label(), run.settings.paths)
+        }
+        None => format!("{} paths", run.settings.paths),
+    }
+}
+
 /// The Fig. 1 table and a one-line account on stdout.
 pub fn print_summary(run: &Run<'_>, dir: &Path) {
     let (header, rows) = fig1_table(run.summary, &run.settings.methods, Reading::Letter);
     crate::outln!("{}", markdown_table(&header, &rows).trim_end());
     crate::outln!(
-        "\n{}: {} paths x {} runs in {:.2} s wall on {} threads; results in {}",
+        "\n{}: {} x {} runs in {:.2} s wall on {} threads; results in {}",
         run.scenario.name,
-        run.settings.paths,
+        paths_label(run),
         run.settings.runs,
         run.wall,
         run.threads,

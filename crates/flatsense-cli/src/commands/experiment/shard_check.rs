@@ -4,6 +4,7 @@
 //! each share once, every path in its own share, every path's methods those of the run, every
 //! plan of the scenario's size.
 
+use super::args::MAX_THREADS;
 use super::identity::differences;
 use super::shard::{Shard, ShardFile};
 use anyhow::{Result, bail};
@@ -13,6 +14,9 @@ use flatsense::scenario::{Scenario, check_experiment_size};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+
+/// The longest wall time a shard may report, s (about 30 years): the merged run's is their sum.
+const MAX_WALL_SECONDS: f64 = 1e9;
 
 /// The shards of one run in share order, each with its folder; every check of the module docs
 /// passed.
@@ -58,6 +62,12 @@ pub fn checked_shards(dirs: &[PathBuf], shards: Vec<ShardFile>) -> Result<Vec<(P
     }
     let points = scenario.spline.control_points;
     for (dir, s) in &shards {
+        if !(0.0..=MAX_WALL_SECONDS).contains(&s.wall_seconds) {
+            bail!("{}: wall_seconds = {:e}: not the wall time of a run", dir.display(), s.wall_seconds);
+        }
+        if !(1..=MAX_THREADS).contains(&s.threads) {
+            bail!("{}: threads = {}: must be from 1 to {MAX_THREADS}", dir.display(), s.threads);
+        }
         check_paths(dir, s, points)?;
     }
     Ok(shards)
