@@ -116,6 +116,45 @@ fn check_target(flag: &str, path: &Path) -> Result<bool> {
     }
 }
 
+/// Fails unless a file can be created beside `path`, given by `flag`: tried (a hidden probe
+/// created and removed), since the mode bits do not bind root and do not show a read-only mount.
+fn check_folder_writable(flag: &str, path: &Path) -> Result<()> {
+    let probe = temp_sibling(path, "probe")?;
+    match OpenOptions::new().write(true).create_new(true).open(&probe) {
+        Ok(_) => {
+            // Best effort: the probe is empty and hidden.
+            let _ = fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => bail!("{flag} {}: its folder {} cannot be written: {e}", path.display(), parent_of(path).display()),
+    }
+}
+
+/// Removes the temporary files that writers of `path` killed before their rename left: those of
+/// this name whose process (the pid in the name) no longer runs. A live writer's file is kept.
+fn remove_orphans(path: &Path) {
+    // which processes run is read from /proc: without it nothing is known to be orphaned
+    let (Some(name), Ok(entries)) = (path.file_name(), fs::read_dir(parent_of(path))) else {
+        return;
+    };
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = temp_prefix(name);
+    for entry in entries.flatten() {
+        let entry_name = entry.file_name();
+        let Some(rest) = entry_name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|pid| pid.parse::<u32>().ok());
+        let orphan = pid.is_some_and(|pid| pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists());
+        if orphan && rest.ends_with(".tmp") && entry.file_type().is_ok_and(|t| t.is_file()) {
+            // Best effort: a leftover that cannot be removed does no harm.
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
 /// Where a target lands: its folder resolved, and its file name.
 type Location = (PathBuf, OsString);
 
@@ -135,6 +174,8 @@ pub fn check_targets(targets: &[(&str, &Path)]) -> Result<()> {
     let mut seen: Vec<(&str, &Path, Location, Option<Inode>)> = Vec::new();
     for &(flag, path) in targets {
         check_target(flag, path)?;
+        check_folder_writable(flag, path)?;
+        remove_orphans(path);
         let place = location(path)?;
         let inode = fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
         if let Some((other, other_path, ..)) =
@@ -309,6 +350,21 @@ mod tests {
         let name = a.file_name().unwrap().to_string_lossy().into_owned();
         assert!(name.starts_with(&temp_prefix(long.as_ref())) && name.starts_with('.') && name.len() < 200, "{name}");
         assert_eq!(temp_prefix("é".repeat(60).as_ref()).chars().filter(|&c| c == 'é').count(), 48);
+    }
+
+    #[test]
+    fn the_temporaries_of_writers_that_died_are_removed_and_the_living_kept() {
+        let dir = unique_dir("atomic-orphans");
+        let target = dir.join("plan.json");
+        let prefix = temp_prefix(target.file_name().unwrap());
+        // above any pid_max: no such process
+        let dead = dir.join(format!("{prefix}4294967290-0-00000000.tmp"));
+        let living = dir.join(format!("{prefix}{}-0-00000000.tmp", std::process::id()));
+        fs::write(&dead, b"half").unwrap();
+        fs::write(&living, b"half").unwrap();
+        check_targets(&[("--out", &target)]).unwrap();
+        assert!(!dead.exists() && living.exists());
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! `flatsense evaluate --check-grid N`: a plan's bounds checked on a grid `N` times finer than
-//! the half-step samples, and the grids that are refused (exit 2, naming the flag).
+//! the half-step samples, and the grids that are refused (exit 2, naming the flag); a path that
+//! cannot be sampled at all, reported method by method.
 
 use crate::common::{failure, one_object, path_str, success, temp_dir};
 
@@ -47,5 +48,20 @@ fn a_grid_that_is_not_a_positive_integer_or_too_fine_is_refused_naming_the_flag(
         &["--check-grid", "5000", "4999"],
     );
     success(&["evaluate", "unicycle", "--plan", path_str(&plan), "--check-grid", "4999"]);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_path_that_cannot_be_sampled_is_reported_method_by_method() {
+    let dir = temp_dir("unsampleable");
+    let plan = dir.join("still.json");
+    std::fs::write(&plan, serde_json::json!({ "control_points": vec![[1.0, 1.0]; 6] }).to_string()).expect("write");
+    let out = success(&["evaluate", "unicycle", "--plan", path_str(&plan), "--json"]);
+    let e: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(e["feasible"], false);
+    assert!(e["worst_constraint"].as_str().is_some_and(|w| w.contains("zero parametric speed")), "{e}");
+    for (method, result) in e["methods"].as_object().expect("methods") {
+        assert!(result["error"].as_str().is_some_and(|w| w.contains("zero parametric speed")), "{method}: {result}");
+    }
     let _ = std::fs::remove_dir_all(dir);
 }

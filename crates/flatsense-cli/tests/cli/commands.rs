@@ -435,3 +435,22 @@ fn a_plan_point_at_1e300_gets_an_answer_in_time() {
     let status = status.expect("flatsense evaluate did not finish within 20 s on a point at 1e300");
     assert!(matches!(status.code(), Some(0) | Some(2)), "exit status {status}");
 }
+
+#[test]
+fn a_file_named_like_a_built_in_scenario_is_not_silently_shadowed() {
+    let dir = temp_dir("shadowed");
+    let edited = Scenario::builtin("unicycle").expect("shipped").replacen("seed = 1", "seed = 7", 1);
+    std::fs::write(dir.join("unicycle"), edited).expect("write");
+    let limit = std::time::Duration::from_secs(30);
+    let o = crate::common::flatsense_within(&["scenario", "show", "unicycle"], Some(&dir), limit).expect("answers");
+    crate::common::assert_exit(
+        &o,
+        2,
+        "scenario show unicycle",
+        &["unicycle", "both a built-in scenario and a file", "./unicycle"],
+    );
+    let o = crate::common::flatsense_within(&["scenario", "show", "./unicycle"], Some(&dir), limit).expect("answers");
+    assert_eq!(o.status.code(), Some(0), "{}", crate::common::stderr(&o));
+    assert!(stdout(&o).contains("seed = 7"));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -68,9 +68,11 @@ pub struct Evaluation {
 
 impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const NE: usize> Problem<M, N, K, NE, S> {
     /// Evaluates every method's Gramian and the constraints along the path with control points
-    /// `points` (letter Problem 1 at a given point). `Err` only when the path cannot be sampled
-    /// (control points that do not fit, a flatness singularity); a Gramian that cannot be computed
-    /// along it is reported as its method's error, beside the constraints.
+    /// `points` (letter Problem 1 at a given point). `Err` only when the control points do not
+    /// fit the problem; a Gramian that cannot be computed along the path is reported as its
+    /// method's error, beside the constraints, and a path that cannot be sampled at all (a
+    /// flatness singularity, a curve that stops) as every method's error, infeasible, its
+    /// `worst_constraint` the reason and its states empty.
     pub fn evaluate(&self, points: &[Vec<f64>]) -> Result<Evaluation, Error> {
         self.evaluate_on_grid(points, FINE_REFINEMENT)
     }
@@ -85,7 +87,26 @@ impl<M: FlatSystem<N, K, NE>, S: Sensor, const N: usize, const K: usize, const N
         let between_samples = self.check_between_samples(rows, check_grid).map_err(|e| e.to_string());
         let mut sampler = self.sampler();
         let mut traj = Trajectory::new();
-        sampler.sample(&self.model, &points, &mut traj)?;
+        if let Err(error) = sampler.sample(&self.model, &points, &mut traj) {
+            // a curve the timing law cannot follow (it stops, or meets a flatness singularity):
+            // every method fails on it, and no constraint holds
+            let methods = Method::ALL
+                .into_iter()
+                .map(|m| (m, MethodEvaluation::of::<N>(Err(Error::from(error.clone())), self.mu)))
+                .collect();
+            return Ok(Evaluation {
+                methods,
+                feasible: false,
+                max_violation: f64::INFINITY,
+                worst_constraint: error.to_string(),
+                path_length: f64::NAN,
+                initial_state: Vec::new(),
+                final_state: Vec::new(),
+                positions: Vec::new(),
+                check_grid,
+                between_samples,
+            });
+        }
         let mut methods = BTreeMap::new();
         for method in Method::ALL {
             methods.insert(method, MethodEvaluation::of(self.gramian(method, &traj).map_err(Error::from), self.mu));

@@ -135,9 +135,20 @@ impl Scenario {
         }
     }
 
-    /// Loads a built-in scenario by name, or else the TOML file at the path `name_or_path`.
+    /// Loads a built-in scenario by name, or else the TOML file at the path `name_or_path`. A
+    /// built-in name that is also a regular file in the working folder is an error (which one
+    /// was meant cannot be told): `./unicycle` names the file.
     pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
         if let Some(text) = Self::builtin(name_or_path) {
+            if std::path::Path::new(name_or_path).is_file() {
+                return Err(ScenarioError::Io {
+                    path: name_or_path.to_owned(),
+                    message: format!(
+                        "is both a built-in scenario and a file here: write ./{name_or_path} for the file, or \
+                         rename the file to load the built-in one"
+                    ),
+                });
+            }
             return Self::from_toml_str(text);
         }
         let text = read_input_file(std::path::Path::new(name_or_path), "scenario file")?;

@@ -16,6 +16,10 @@ const DIVISION_TOLERANCE: f64 = 1e-9;
 /// Most sampling steps a horizon may have: a guard against absurd allocations downstream.
 const MAX_STEPS: f64 = 1e6;
 
+/// Smallest `information.mu` accepted: below it the mu-norm's factor `n^(-1/mu)` underflows for
+/// the state sizes of the models (`14^(-1/0.01) = 1e-115`, `14^(-1/0.002)` is 0).
+const MIN_MU: f64 = 0.01;
+
 /// Most control points accepted (a spline of millions would only exhaust memory).
 pub const MAX_CONTROL_POINTS: usize = 1000;
 
@@ -198,6 +202,13 @@ impl ProblemSpec {
     fn check_settings(&self) -> Check {
         let solver = &self.solver;
         positive("information.mu", self.mu)?;
+        if self.mu < MIN_MU {
+            let message = format!(
+                "= {:e} is below {MIN_MU}: the mu-norm, at least n^(-1/mu) lambda_min, underflows to 0 there",
+                self.mu
+            );
+            return Err(invalid("information.mu", message));
+        }
         positive("solver.ftol_rel", solver.ftol_rel)?;
         positive("solver.xtol_rel", solver.xtol_rel)?;
         positive("solver.constraint_tolerance", solver.constraint_tolerance)?;

@@ -529,3 +529,11 @@ fn a_name_with_a_control_character_is_rejected() {
     let text = with(unicycle(), "name", "two\nlines");
     assert_rejected(&text, &["name", "U+000A"]);
 }
+
+#[test]
+fn a_mu_where_the_mu_norm_underflows_is_rejected() {
+    let text = with(unicycle(), "information.mu", 1e-300);
+    assert_rejected(&text, &["information.mu = 1e-300 is below 0.01", "underflows"]);
+    let text = with(unicycle(), "information.mu", 0.01);
+    assert!(Scenario::from_toml_str(&text).is_ok());
+}
