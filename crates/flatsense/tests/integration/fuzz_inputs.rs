@@ -1,7 +1,7 @@
 //! Fuzzed scenarios: mutated scenario text of both shipped robots, pushed through parse, validate,
 //! Problem 1 and one evaluation (6000 cases; the plans are in `fuzz_plans.rs`). Every case must end
 //! in an error or a valid result — never a panic — and an `Ok` evaluation must hold only finite
-//! numbers.
+//! numbers, or, for a path that cannot be sampled, every method's error and no number.
 //!
 //! `scenario_errors.rs` already mutates the unicycle's text character by character (2048 cases);
 //! this file mutates the *values*: it replaces the numbers of both scenarios with zeros,
@@ -190,6 +190,14 @@ pub(crate) fn check_evaluation(e: &Evaluation) -> Result<(), TestCaseError> {
         prop_assert!(m.mu_norm.is_finite() && m.mu_norm >= 0.0, "{method}: mu_norm {}", m.mu_norm);
     }
     prop_assert_eq!(e.methods.len(), 4);
+    if e.initial_state.is_empty() {
+        // a path that cannot be sampled: every method names why, the path is infeasible by an
+        // infinite violation that names the reason, and no state is a number
+        prop_assert!(e.methods.values().all(|m| m.error.is_some()), "an unsampled path with a Gramian");
+        prop_assert!(e.max_violation == f64::INFINITY && !e.feasible && !e.worst_constraint.is_empty());
+        prop_assert!(e.final_state.is_empty() && e.positions.is_empty());
+        return Ok(());
+    }
     prop_assert!(e.max_violation.is_finite() && e.max_violation >= 0.0, "max_violation {}", e.max_violation);
     prop_assert_eq!(e.feasible, e.max_violation <= flatsense::problem::FEASIBILITY_TOLERANCE);
     prop_assert!(e.path_length.is_finite() && e.path_length >= 0.0, "path_length {}", e.path_length);
