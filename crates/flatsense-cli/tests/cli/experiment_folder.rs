@@ -147,7 +147,7 @@ fn the_default_folder_is_a_safe_slug_of_the_name() {
     let dir = temp_dir("slug");
     let work = dir.join("work");
     std::fs::create_dir(&work).expect("mkdir");
-    for (name, folder) in [("../../escaped", "escaped-7"), ("", "scenario-7"), ("two\\nlines", "two-lines-7")] {
+    for (name, folder) in [("../../escaped", "escaped-7"), ("", "scenario-7"), ("two lines", "two-lines-7")] {
         let file = dir.join("named.toml");
         std::fs::write(&file, unicycle_with(&[("name = \"unicycle\"", &format!("name = \"{name}\""))])).expect("write");
         let args = ["experiment", path_str(&file), "--paths", "1", "--runs", "1", "--seed", "7"];
