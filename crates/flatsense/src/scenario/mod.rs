@@ -161,8 +161,65 @@ impl Scenario {
     /// `i64::MAX`, e.g. a seed set in code) yields a TOML comment that reports the failure.
     pub fn to_toml_string(&self) -> String {
         match toml::to_string(&self.resolved()) {
-            Ok(text) => text,
+            Ok(text) => compact_floats(&text),
             Err(error) => format!("# this scenario cannot be written as TOML: {error}\n"),
         }
+    }
+}
+
+/// Longest decimal a float keeps in [`Scenario::to_toml_string`]: the TOML writer spells every
+/// digit (`1e300` as 301 of them), so a longer one is written in exponent form, which reads
+/// back as the same `f64` (Rust's `{:e}` is the shortest form that does).
+const MAX_DECIMAL_LENGTH: usize = 24;
+
+/// `text` (TOML written by `toml`) with every float literal longer than [`MAX_DECIMAL_LENGTH`]
+/// in exponent form. Only the values of lines without a string are touched, so no quoted text
+/// changes.
+fn compact_floats(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        let Some((key, value)) = line.split_once(" = ").filter(|(_, v)| !v.contains('"') && !v.contains('\'')) else {
+            out.push_str(line);
+            continue;
+        };
+        out.push_str(key);
+        out.push_str(" = ");
+        let mut token = String::new();
+        for c in value.chars() {
+            if c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E') {
+                token.push(c);
+                continue;
+            }
+            out.push_str(&compact(&token));
+            token.clear();
+            out.push(c);
+        }
+        out.push_str(&compact(&token));
+    }
+    out
+}
+
+/// A float literal longer than [`MAX_DECIMAL_LENGTH`] in exponent form; anything else as it is.
+fn compact(token: &str) -> String {
+    match token.parse::<f64>() {
+        Ok(x) if token.len() > MAX_DECIMAL_LENGTH && token.contains('.') && x.is_finite() => format!("{x:e}"),
+        _ => token.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod toml_tests {
+    use super::*;
+
+    #[test]
+    fn long_floats_are_written_in_exponent_form_and_read_back_exactly() {
+        let text = Scenario::builtin("unicycle").unwrap().replacen("x = [0.0, 15.0]", "x = [-1e-300, 1e300]", 1);
+        let scenario = Scenario::from_toml_str(&text).unwrap();
+        let shown = scenario.to_toml_string();
+        assert!(shown.contains("x = [-1e-300, 1e300]"), "{shown}");
+        assert!(shown.lines().all(|l| l.len() < 200), "{shown}");
+        assert_eq!(Scenario::from_toml_str(&shown).unwrap(), scenario.resolved());
+        let plain = Scenario::load("unicycle").unwrap();
+        assert_eq!(plain.to_toml_string(), toml::to_string(&plain.resolved()).unwrap(), "short floats unchanged");
     }
 }
