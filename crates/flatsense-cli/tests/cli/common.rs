@@ -124,6 +124,12 @@ pub fn unicycle_with(edits: &[(&str, &str)]) -> String {
     text
 }
 
+/// A unicycle scenario on which no random feasible path can be drawn (a turn rate of 1e-9 rad/s
+/// and one attempt): every path of its experiments fails.
+pub fn hopeless_unicycle() -> String {
+    unicycle_with(&[("omega = [-1.0, 1.0]", "omega = [-1e-9, 1e-9]"), ("max_attempts = 20000", "max_attempts = 1")])
+}
+
 /// `path` with the write permission removed; `true` when that stops this process from writing
 /// there (not so for root, which the permission bits do not bind).
 pub fn make_read_only(path: &Path) -> bool {

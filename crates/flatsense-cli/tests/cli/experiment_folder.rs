@@ -167,11 +167,7 @@ fn the_default_folder_is_a_safe_slug_of_the_name() {
 fn an_experiment_in_which_every_path_fails_exits_3() {
     let dir = temp_dir("all-fail");
     let scenario = dir.join("hopeless.toml");
-    let text = unicycle_with(&[
-        ("omega = [-1.0, 1.0]", "omega = [-1e-9, 1e-9]"),
-        ("max_attempts = 20000", "max_attempts = 1"),
-    ]);
-    std::fs::write(&scenario, text).expect("write");
+    std::fs::write(&scenario, hopeless_unicycle()).expect("write");
     let out = dir.join("out");
     let args = ["experiment", path_str(&scenario), "--paths", "3", "--runs", "1", "--out", path_str(&out)];
     let o = flatsense_within(&args, None, Duration::from_secs(120)).expect("an answer");

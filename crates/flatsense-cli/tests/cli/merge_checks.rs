@@ -140,11 +140,7 @@ fn a_shard_file_that_is_no_file_is_refused_at_once() {
 fn a_merge_in_which_every_path_failed_exits_3() {
     let dir = temp_dir("merge-all-fail");
     let scenario = dir.join("hopeless.toml");
-    let text = unicycle_with(&[
-        ("omega = [-1.0, 1.0]", "omega = [-1e-9, 1e-9]"),
-        ("max_attempts = 20000", "max_attempts = 1"),
-    ]);
-    std::fs::write(&scenario, text).expect("write");
+    std::fs::write(&scenario, hopeless_unicycle()).expect("write");
     let shards: Vec<PathBuf> = (1..=2).map(|i| dir.join(format!("s{i}"))).collect();
     for (i, s) in shards.iter().enumerate() {
         let label = format!("{}/2", i + 1);
