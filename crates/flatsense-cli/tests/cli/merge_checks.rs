@@ -17,6 +17,14 @@ fn experiment(out: &Path, extra: &[&str]) {
     success(&args);
 }
 
+/// The two shards `a1`, `a2` of one 4-path run in `dir`.
+fn two_shards(dir: &Path) -> (PathBuf, PathBuf) {
+    let (a1, a2) = (dir.join("a1"), dir.join("a2"));
+    experiment(&a1, &["--shard", "1/2"]);
+    experiment(&a2, &["--shard", "2/2"]);
+    (a1, a2)
+}
+
 fn shard_json(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("shard.json")).expect("shard.json")).expect("JSON")
 }
@@ -42,9 +50,7 @@ fn refused(out: &Path, dirs: &[&Path], needles: &[&str]) {
 #[test]
 fn shards_the_command_would_refuse_are_refused() {
     let dir = temp_dir("merge-checks");
-    let (a1, a2) = (dir.join("a1"), dir.join("a2"));
-    experiment(&a1, &["--shard", "1/2"]);
-    experiment(&a2, &["--shard", "2/2"]);
+    let (a1, a2) = two_shards(&dir);
     let out = dir.join("merged");
     let edit = |name: &str, f: &dyn Fn(&mut Value)| edited(&a2, &dir.join(name), f);
 
@@ -119,9 +125,7 @@ fn the_odd_shard_is_named_by_majority() {
 #[test]
 fn a_shard_file_that_is_no_file_is_refused_at_once() {
     let dir = temp_dir("merge-inputs");
-    let (a1, a2) = (dir.join("a1"), dir.join("a2"));
-    experiment(&a1, &["--shard", "1/2"]);
-    experiment(&a2, &["--shard", "2/2"]);
+    let (a1, _) = two_shards(&dir);
     let out = dir.join("merged");
     let zero = dir.join("zero");
     std::fs::create_dir(&zero).unwrap();

@@ -18,9 +18,9 @@ use std::path::{Path, PathBuf};
 /// The longest wall time a shard may report, s (about 30 years): the merged run's is their sum.
 const MAX_WALL_SECONDS: f64 = 1e9;
 
-/// The shards of one run in share order, each with its folder; every check of the module docs
-/// passed.
-pub fn checked_shards(dirs: &[PathBuf], shards: Vec<ShardFile>) -> Result<Vec<(PathBuf, ShardFile)>> {
+/// The shards of one run in share order, each with its folder, and the run's scenario; every
+/// check of the module docs passed, so their paths are the run's, each once, in index order.
+pub fn checked_shards(dirs: &[PathBuf], shards: Vec<ShardFile>) -> Result<(Vec<(PathBuf, ShardFile)>, Scenario)> {
     let mut shards: Vec<(PathBuf, ShardFile)> = dirs.iter().cloned().zip(shards).collect();
     let majority = majority(&shards);
     for (dir, s) in &shards {
@@ -70,7 +70,7 @@ pub fn checked_shards(dirs: &[PathBuf], shards: Vec<ShardFile>) -> Result<Vec<(P
         }
         check_paths(dir, s, points)?;
     }
-    Ok(shards)
+    Ok((shards, scenario))
 }
 
 /// The index of a shard whose identity, scenario and settings most shards share (the first such

@@ -115,21 +115,17 @@ impl Study {
             bail!("DIR: no shard folder given");
         }
         let shards: Vec<ShardFile> = dirs.iter().map(|d| ShardFile::read(d)).collect::<Result<_>>()?;
-        let shards: Vec<ShardFile> = checked_shards(dirs, shards)?.into_iter().map(|(_, s)| s).collect();
+        let (shards, scenario) = checked_shards(dirs, shards)?;
+        let shards: Vec<ShardFile> = shards.into_iter().map(|(_, s)| s).collect();
         let first = &shards[0];
         let scenario_hash = sha256_hex(&first.scenario_toml);
         if first.run.get("scenario_hash").and_then(|h| h.as_str()) != Some(scenario_hash.as_str()) {
             bail!("{}: its scenario does not match its run's scenario_hash", dirs[0].display());
         }
-        let scenario = Scenario::from_toml_str(&first.scenario_toml).context("the shards' scenario")?;
         let problem = AnyProblem::from_scenario(&scenario).context("the shards' scenario")?;
-        let mut results: Vec<PathResult> = shards.iter().flat_map(|s| s.paths.iter().cloned()).collect();
-        results.sort_by_key(|p| p.index);
+        // checked: the shares in order hold the run's paths 0..paths, each once
+        let results: Vec<PathResult> = shards.iter().flat_map(|s| s.paths.iter().cloned()).collect();
         let settings = first.settings.clone();
-        if results.len() != settings.paths || results.iter().enumerate().any(|(i, p)| p.index != i) {
-            let paths = settings.paths;
-            bail!("the shards hold {} paths, not the run's {paths} paths 0..{paths}", results.len());
-        }
         let summary = summarize(&results, &settings.methods, &settings.estimators);
         Ok(Study {
             scenario,
